@@ -1,0 +1,9 @@
+# Benchmarks: independent executables, not tests (they print measured figures and ratios; nothing asserts on time).
+
+# (a) exact flat L2 search vs the machine's sgemm rate and vs faiss IndexFlatL2.
+add_executable(bench_search search_bench.cc)
+target_link_libraries(bench_search PRIVATE vpr_search CLI11::CLI11)
+
+# (b) PCA fit at the paper's scale on synthetic data with a known spectrum (randomized vs exact solver).
+add_executable(bench_pca_fit pca_fit_bench.cc)
+target_link_libraries(bench_pca_fit PRIVATE vpr_aggregate CLI11::CLI11)

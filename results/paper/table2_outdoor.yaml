@@ -1,0 +1,161 @@
+# The paper's numbers, transcribed from the LaTeX source as printed (schema: docs/report.md).
+schema: "vprbench-paper-table/1"
+id: "table2"
+number: 2
+supplementary: false
+latex_label: "tab:result_table"
+caption: "Recall@1/5 benchmark comparison on 'out-of-distribution' datasets."
+source: "revisit-anything-segvlad.tex"
+layout: "rows = methods; columns = datasets; each cell prints R@1/R@5"
+notes:
+  - "Column headers as printed: Pitts-30K, MSLS SF, MSLS CPH, SF-XL Val, RO5k Med, RO5k Hard, RP6k Med, RP6k Hard; the dataset names here are ROxford5k/RParis6k with the revisitop protocol (Medium, Hard) appended."
+  - "Methods as printed; SegVLAD stands for the \\ourM{} macro. (D) = domain-specific vocabulary, (M) = map-specific vocabulary (paper section 4)."
+  - "mark: the paper typesets the best value in bold and the second best underlined (per column, per half)."
+metrics:
+  R@1: {unit: percent, header: "R@1 (left of R@1/5)"}
+  R@5: {unit: percent, header: "R@5 (right of R@1/5)"}
+entries:
+  - {method: CosPlace, dataset: Pitts30K, metric: R@1, value: 90.4}
+  - {method: CosPlace, dataset: Pitts30K, metric: R@5, value: 95.7}
+  - {method: CosPlace, dataset: MSLS-SF, metric: R@1, value: 93.4, mark: bold}
+  - {method: CosPlace, dataset: MSLS-SF, metric: R@5, value: 97.5, mark: bold}
+  - {method: CosPlace, dataset: MSLS-CPH, metric: R@1, value: 84.9}
+  - {method: CosPlace, dataset: MSLS-CPH, metric: R@5, value: 92.0}
+  - {method: CosPlace, dataset: SF-XL-Val, metric: R@1, value: 94.6}
+  - {method: CosPlace, dataset: SF-XL-Val, metric: R@5, value: 97.6}
+  - {method: CosPlace, dataset: ROxford5k-Medium, metric: R@1, value: 85.7}
+  - {method: CosPlace, dataset: ROxford5k-Medium, metric: R@5, value: 87.1}
+  - {method: CosPlace, dataset: ROxford5k-Hard, metric: R@1, value: 27.1}
+  - {method: CosPlace, dataset: ROxford5k-Hard, metric: R@5, value: 45.7}
+  - {method: CosPlace, dataset: RParis6k-Medium, metric: R@1, value: 94.3}
+  - {method: CosPlace, dataset: RParis6k-Medium, metric: R@5, value: 95.7}
+  - {method: CosPlace, dataset: RParis6k-Hard, metric: R@1, value: 7.1}
+  - {method: CosPlace, dataset: RParis6k-Hard, metric: R@5, value: 15.7}
+  - {method: MixVPR, dataset: Pitts30K, metric: R@1, value: 91.5}
+  - {method: MixVPR, dataset: Pitts30K, metric: R@5, value: 95.5}
+  - {method: MixVPR, dataset: MSLS-SF, metric: R@1, value: 91.3}
+  - {method: MixVPR, dataset: MSLS-SF, metric: R@5, value: 95.9}
+  - {method: MixVPR, dataset: MSLS-CPH, metric: R@1, value: 87.1}
+  - {method: MixVPR, dataset: MSLS-CPH, metric: R@5, value: 92.4}
+  - {method: MixVPR, dataset: SF-XL-Val, metric: R@1, value: 87.8}
+  - {method: MixVPR, dataset: SF-XL-Val, metric: R@5, value: 93.8}
+  - {method: MixVPR, dataset: ROxford5k-Medium, metric: R@1, value: 68.6}
+  - {method: MixVPR, dataset: ROxford5k-Medium, metric: R@5, value: 80.0}
+  - {method: MixVPR, dataset: ROxford5k-Hard, metric: R@1, value: 32.9}
+  - {method: MixVPR, dataset: ROxford5k-Hard, metric: R@5, value: 54.3}
+  - {method: MixVPR, dataset: RParis6k-Medium, metric: R@1, value: 94.3}
+  - {method: MixVPR, dataset: RParis6k-Medium, metric: R@5, value: 100}
+  - {method: MixVPR, dataset: RParis6k-Hard, metric: R@1, value: 10.0}
+  - {method: MixVPR, dataset: RParis6k-Hard, metric: R@5, value: 32.9}
+  - {method: EigenPlaces, dataset: Pitts30K, metric: R@1, value: 92.6}
+  - {method: EigenPlaces, dataset: Pitts30K, metric: R@5, value: 96.7, mark: underline}
+  - {method: EigenPlaces, dataset: MSLS-SF, metric: R@1, value: 92.6, mark: underline}
+  - {method: EigenPlaces, dataset: MSLS-SF, metric: R@5, value: 97.1, mark: underline}
+  - {method: EigenPlaces, dataset: MSLS-CPH, metric: R@1, value: 87.1}
+  - {method: EigenPlaces, dataset: MSLS-CPH, metric: R@5, value: 92.8}
+  - {method: EigenPlaces, dataset: SF-XL-Val, metric: R@1, value: 96.4, mark: bold}
+  - {method: EigenPlaces, dataset: SF-XL-Val, metric: R@5, value: 98.2, mark: bold}
+  - {method: EigenPlaces, dataset: ROxford5k-Medium, metric: R@1, value: 85.7}
+  - {method: EigenPlaces, dataset: ROxford5k-Medium, metric: R@5, value: 88.6}
+  - {method: EigenPlaces, dataset: ROxford5k-Hard, metric: R@1, value: 42.8}
+  - {method: EigenPlaces, dataset: ROxford5k-Hard, metric: R@5, value: 57.1}
+  - {method: EigenPlaces, dataset: RParis6k-Medium, metric: R@1, value: 95.7}
+  - {method: EigenPlaces, dataset: RParis6k-Medium, metric: R@5, value: 98.6}
+  - {method: EigenPlaces, dataset: RParis6k-Hard, metric: R@1, value: 4.3}
+  - {method: EigenPlaces, dataset: RParis6k-Hard, metric: R@5, value: 11.4}
+  - {method: AnyLoc, dataset: Pitts30K, metric: R@1, value: 87.7}
+  - {method: AnyLoc, dataset: Pitts30K, metric: R@5, value: 94.7}
+  - {method: AnyLoc, dataset: MSLS-SF, metric: R@1, value: 83.4}
+  - {method: AnyLoc, dataset: MSLS-SF, metric: R@5, value: 94.6}
+  - {method: AnyLoc, dataset: MSLS-CPH, metric: R@1, value: 79.9}
+  - {method: AnyLoc, dataset: MSLS-CPH, metric: R@5, value: 89.1}
+  - {method: AnyLoc, dataset: SF-XL-Val, metric: R@1, value: 84.4}
+  - {method: AnyLoc, dataset: SF-XL-Val, metric: R@5, value: 91.9}
+  - {method: AnyLoc, dataset: ROxford5k-Medium, metric: R@1, value: 88.6}
+  - {method: AnyLoc, dataset: ROxford5k-Medium, metric: R@5, value: 92.9}
+  - {method: AnyLoc, dataset: ROxford5k-Hard, metric: R@1, value: 40.0}
+  - {method: AnyLoc, dataset: ROxford5k-Hard, metric: R@5, value: 58.6}
+  - {method: AnyLoc, dataset: RParis6k-Medium, metric: R@1, value: 97.1, mark: underline}
+  - {method: AnyLoc, dataset: RParis6k-Medium, metric: R@5, value: 100}
+  - {method: AnyLoc, dataset: RParis6k-Hard, metric: R@1, value: 11.4}
+  - {method: AnyLoc, dataset: RParis6k-Hard, metric: R@5, value: 44.3}
+  - {method: SALAD, dataset: Pitts30K, metric: R@1, value: 92.6}
+  - {method: SALAD, dataset: Pitts30K, metric: R@5, value: 96.5}
+  - {method: SALAD, dataset: MSLS-SF, metric: R@1, value: 91.7}
+  - {method: SALAD, dataset: MSLS-SF, metric: R@5, value: 97.1, mark: underline}
+  - {method: SALAD, dataset: MSLS-CPH, metric: R@1, value: 92.3, mark: bold}
+  - {method: SALAD, dataset: MSLS-CPH, metric: R@5, value: 96.1}
+  - {method: SALAD, dataset: SF-XL-Val, metric: R@1, value: 93.6}
+  - {method: SALAD, dataset: SF-XL-Val, metric: R@5, value: 97.3}
+  - {method: SALAD, dataset: ROxford5k-Medium, metric: R@1, value: 82.9}
+  - {method: SALAD, dataset: ROxford5k-Medium, metric: R@5, value: 90.0}
+  - {method: SALAD, dataset: ROxford5k-Hard, metric: R@1, value: 37.1}
+  - {method: SALAD, dataset: ROxford5k-Hard, metric: R@5, value: 54.3}
+  - {method: SALAD, dataset: RParis6k-Medium, metric: R@1, value: 95.7}
+  - {method: SALAD, dataset: RParis6k-Medium, metric: R@5, value: 98.6}
+  - {method: SALAD, dataset: RParis6k-Hard, metric: R@1, value: 14.3, mark: underline}
+  - {method: SALAD, dataset: RParis6k-Hard, metric: R@5, value: 58.6, mark: bold}
+  - {method: SegVLAD-PreT (D), dataset: Pitts30K, metric: R@1, value: 86.7}
+  - {method: SegVLAD-PreT (D), dataset: Pitts30K, metric: R@5, value: 94.2}
+  - {method: SegVLAD-PreT (D), dataset: MSLS-SF, metric: R@1, value: 88.4}
+  - {method: SegVLAD-PreT (D), dataset: MSLS-SF, metric: R@5, value: 94.2}
+  - {method: SegVLAD-PreT (D), dataset: MSLS-CPH, metric: R@1, value: 81.7}
+  - {method: SegVLAD-PreT (D), dataset: MSLS-CPH, metric: R@5, value: 90.7}
+  - {method: SegVLAD-PreT (D), dataset: SF-XL-Val, metric: R@1, value: 90.9}
+  - {method: SegVLAD-PreT (D), dataset: SF-XL-Val, metric: R@5, value: 96.4}
+  - {method: SegVLAD-PreT (D), dataset: ROxford5k-Medium, metric: R@1, value: 90.0, mark: underline}
+  - {method: SegVLAD-PreT (D), dataset: ROxford5k-Medium, metric: R@5, value: 97.1, mark: bold}
+  - {method: SegVLAD-PreT (D), dataset: ROxford5k-Hard, metric: R@1, value: 47.1, mark: underline}
+  - {method: SegVLAD-PreT (D), dataset: ROxford5k-Hard, metric: R@5, value: 72.9, mark: underline}
+  - {method: SegVLAD-PreT (D), dataset: RParis6k-Medium, metric: R@1, value: 98.5, mark: bold}
+  - {method: SegVLAD-PreT (D), dataset: RParis6k-Medium, metric: R@5, value: 100}
+  - {method: SegVLAD-PreT (D), dataset: RParis6k-Hard, metric: R@1, value: 18.6, mark: bold}
+  - {method: SegVLAD-PreT (D), dataset: RParis6k-Hard, metric: R@5, value: 55.7, mark: underline}
+  - {method: SegVLAD-PreT (M), dataset: Pitts30K, metric: R@1, value: 83.9}
+  - {method: SegVLAD-PreT (M), dataset: Pitts30K, metric: R@5, value: 93.2}
+  - {method: SegVLAD-PreT (M), dataset: MSLS-SF, metric: R@1, value: 81.0}
+  - {method: SegVLAD-PreT (M), dataset: MSLS-SF, metric: R@5, value: 92.1}
+  - {method: SegVLAD-PreT (M), dataset: MSLS-CPH, metric: R@1, value: 76.1}
+  - {method: SegVLAD-PreT (M), dataset: MSLS-CPH, metric: R@5, value: 89.2}
+  - {method: SegVLAD-PreT (M), dataset: SF-XL-Val, metric: R@1, value: 90.2}
+  - {method: SegVLAD-PreT (M), dataset: SF-XL-Val, metric: R@5, value: 95.9}
+  - {method: SegVLAD-PreT (M), dataset: ROxford5k-Medium, metric: R@1, value: 92.9, mark: bold}
+  - {method: SegVLAD-PreT (M), dataset: ROxford5k-Medium, metric: R@5, value: 95.7, mark: underline}
+  - {method: SegVLAD-PreT (M), dataset: ROxford5k-Hard, metric: R@1, value: 61.4, mark: bold}
+  - {method: SegVLAD-PreT (M), dataset: ROxford5k-Hard, metric: R@5, value: 81.4, mark: bold}
+  - {method: SegVLAD-PreT (M), dataset: RParis6k-Medium, metric: R@1, value: 97.1, mark: underline}
+  - {method: SegVLAD-PreT (M), dataset: RParis6k-Medium, metric: R@5, value: 100}
+  - {method: SegVLAD-PreT (M), dataset: RParis6k-Hard, metric: R@1, value: 11.4}
+  - {method: SegVLAD-PreT (M), dataset: RParis6k-Hard, metric: R@5, value: 40.0}
+  - {method: SegVLAD-FineT (D), dataset: Pitts30K, metric: R@1, value: 92.9, mark: underline}
+  - {method: SegVLAD-FineT (D), dataset: Pitts30K, metric: R@5, value: 96.8, mark: bold}
+  - {method: SegVLAD-FineT (D), dataset: MSLS-SF, metric: R@1, value: 93.4, mark: bold}
+  - {method: SegVLAD-FineT (D), dataset: MSLS-SF, metric: R@5, value: 97.1, mark: underline}
+  - {method: SegVLAD-FineT (D), dataset: MSLS-CPH, metric: R@1, value: 91.8, mark: underline}
+  - {method: SegVLAD-FineT (D), dataset: MSLS-CPH, metric: R@5, value: 96.4, mark: underline}
+  - {method: SegVLAD-FineT (D), dataset: SF-XL-Val, metric: R@1, value: 94.2}
+  - {method: SegVLAD-FineT (D), dataset: SF-XL-Val, metric: R@5, value: 97.9, mark: underline}
+  - {method: SegVLAD-FineT (D), dataset: ROxford5k-Medium, metric: R@1, value: 82.9}
+  - {method: SegVLAD-FineT (D), dataset: ROxford5k-Medium, metric: R@5, value: 92.9}
+  - {method: SegVLAD-FineT (D), dataset: ROxford5k-Hard, metric: R@1, value: 40.0}
+  - {method: SegVLAD-FineT (D), dataset: ROxford5k-Hard, metric: R@5, value: 60.0}
+  - {method: SegVLAD-FineT (D), dataset: RParis6k-Medium, metric: R@1, value: 97.1, mark: underline}
+  - {method: SegVLAD-FineT (D), dataset: RParis6k-Medium, metric: R@5, value: 100}
+  - {method: SegVLAD-FineT (D), dataset: RParis6k-Hard, metric: R@1, value: 5.7}
+  - {method: SegVLAD-FineT (D), dataset: RParis6k-Hard, metric: R@5, value: 52.9}
+  - {method: SegVLAD-FineT (M), dataset: Pitts30K, metric: R@1, value: 93.1, mark: bold}
+  - {method: SegVLAD-FineT (M), dataset: Pitts30K, metric: R@5, value: 96.8, mark: bold}
+  - {method: SegVLAD-FineT (M), dataset: MSLS-SF, metric: R@1, value: 92.2}
+  - {method: SegVLAD-FineT (M), dataset: MSLS-SF, metric: R@5, value: 97.1, mark: underline}
+  - {method: SegVLAD-FineT (M), dataset: MSLS-CPH, metric: R@1, value: 91.6}
+  - {method: SegVLAD-FineT (M), dataset: MSLS-CPH, metric: R@5, value: 96.6, mark: bold}
+  - {method: SegVLAD-FineT (M), dataset: SF-XL-Val, metric: R@1, value: 95.6, mark: underline}
+  - {method: SegVLAD-FineT (M), dataset: SF-XL-Val, metric: R@5, value: 98.2, mark: bold}
+  - {method: SegVLAD-FineT (M), dataset: ROxford5k-Medium, metric: R@1, value: 84.3}
+  - {method: SegVLAD-FineT (M), dataset: ROxford5k-Medium, metric: R@5, value: 91.4}
+  - {method: SegVLAD-FineT (M), dataset: ROxford5k-Hard, metric: R@1, value: 44.3}
+  - {method: SegVLAD-FineT (M), dataset: ROxford5k-Hard, metric: R@5, value: 61.4}
+  - {method: SegVLAD-FineT (M), dataset: RParis6k-Medium, metric: R@1, value: 95.7}
+  - {method: SegVLAD-FineT (M), dataset: RParis6k-Medium, metric: R@5, value: 100}
+  - {method: SegVLAD-FineT (M), dataset: RParis6k-Hard, metric: R@1, value: 10.0}
+  - {method: SegVLAD-FineT (M), dataset: RParis6k-Hard, metric: R@5, value: 57.1}

@@ -1,0 +1,13 @@
+# One library per concept; data flows one way (util <- io <- segments <- aggregate <- search <- rank <- eval
+# <- datasets <- experiment <- report). synth writes the original cache layout through io.
+add_subdirectory(util)
+add_subdirectory(io)
+add_subdirectory(segments)
+add_subdirectory(aggregate)
+add_subdirectory(search)
+add_subdirectory(rank)
+add_subdirectory(eval)
+add_subdirectory(datasets)
+add_subdirectory(synth)
+add_subdirectory(experiment)
+add_subdirectory(report)

@@ -1,0 +1,128 @@
+#include "experiment/artifacts.h"
+
+#include <cstring>
+#include <regex>
+
+#include "util/error.h"
+#include "util/log.h"
+
+namespace vpr {
+
+void SplitDescriptors::Append(const float* rows, int64_t n) {
+  data.insert(data.end(), rows, rows + n * dim);
+  offsets.push_back(offsets.back() + n);
+}
+
+std::vector<int64_t> SplitDescriptors::ImageOfSegment() const {
+  std::vector<int64_t> out(static_cast<size_t>(segments()));
+  for (int64_t i = 0; i < images(); ++i)
+    for (int64_t s = offsets[i]; s < offsets[i + 1]; ++s) out[s] = i;
+  return out;
+}
+
+namespace {
+
+constexpr char kMagic[8] = {'V', 'P', 'R', 'D', 'E', 'S', 'C', '1'};
+
+struct PartHeader {
+  char magic[8];
+  int64_t first_image, num_images, num_rows, dim;
+};
+
+std::string PartName(const std::string& prefix, int64_t first_image) {
+  return fmt::format("{}-{:09d}.bin", prefix, first_image);
+}
+
+}  // namespace
+
+DescriptorPartWriter::DescriptorPartWriter(fs::path dir, std::string prefix, int dim, int64_t first_image,
+                                           int64_t part_bytes)
+    : dir_(std::move(dir)), prefix_(std::move(prefix)), dim_(dim), next_image_(first_image), part_bytes_(part_bytes) {
+  pending_.dim = dim;
+}
+
+void DescriptorPartWriter::Add(const float* rows, int64_t n) {
+  pending_.Append(rows, n);
+  if (static_cast<int64_t>(pending_.data.size() * sizeof(float)) >= part_bytes_) Flush();
+}
+
+void DescriptorPartWriter::Flush() {
+  if (pending_.images() == 0) return;
+  PartHeader h{};
+  std::memcpy(h.magic, kMagic, sizeof(kMagic));
+  h.first_image = next_image_;
+  h.num_images = pending_.images();
+  h.num_rows = pending_.segments();
+  h.dim = dim_;
+  std::string bytes(sizeof(h), '\0');
+  std::memcpy(bytes.data(), &h, sizeof(h));
+  bytes.append(reinterpret_cast<const char*>(pending_.offsets.data()), pending_.offsets.size() * sizeof(int64_t));
+  bytes.append(reinterpret_cast<const char*>(pending_.data.data()), pending_.data.size() * sizeof(float));
+  WriteFileAtomic(dir_ / PartName(prefix_, next_image_), bytes);
+  next_image_ += h.num_images;
+  pending_ = SplitDescriptors();
+  pending_.dim = dim_;
+}
+
+int64_t LoadDescriptorParts(const fs::path& dir, const std::string& prefix, int dim, int64_t max_images,
+                            SplitDescriptors* out) {
+  out->dim = dim;
+  int64_t next = 0;
+  while (next < max_images) {
+    const fs::path p = dir / PartName(prefix, next);
+    std::error_code ec;
+    if (!fs::exists(p, ec)) break;
+    const std::string bytes = ReadFile(p);
+    PartHeader h{};
+    bool ok = bytes.size() >= sizeof(h);
+    if (ok) {
+      std::memcpy(&h, bytes.data(), sizeof(h));
+      ok = std::memcmp(h.magic, kMagic, sizeof(kMagic)) == 0 && h.first_image == next && h.dim == dim &&
+           h.num_images > 0 && next + h.num_images <= max_images &&
+           bytes.size() == sizeof(h) + (h.num_images + 1) * sizeof(int64_t) + h.num_rows * dim * sizeof(float);
+    }
+    if (!ok) {
+      LogWarn("ignoring unusable artefact '{}' (it will be recomputed)", p.string());
+      break;
+    }
+    std::vector<int64_t> offs(h.num_images + 1);
+    std::memcpy(offs.data(), bytes.data() + sizeof(h), offs.size() * sizeof(int64_t));
+    const float* rows = reinterpret_cast<const float*>(bytes.data() + sizeof(h) + offs.size() * sizeof(int64_t));
+    for (int64_t i = 0; i < h.num_images; ++i) out->Append(rows + offs[i] * dim, offs[i + 1] - offs[i]);
+    next += h.num_images;
+  }
+  return next;
+}
+
+namespace {
+constexpr char kMatchMagic[8] = {'V', 'P', 'R', 'M', 'A', 'T', 'C', '1'};
+}
+
+void SaveMatches(const fs::path& path, int64_t rows, int k, const std::vector<int64_t>& labels,
+                 const std::vector<float>& distances) {
+  std::string bytes(kMatchMagic, sizeof(kMatchMagic));
+  const int64_t hdr[2] = {rows, k};
+  bytes.append(reinterpret_cast<const char*>(hdr), sizeof(hdr));
+  bytes.append(reinterpret_cast<const char*>(labels.data()), labels.size() * sizeof(int64_t));
+  bytes.append(reinterpret_cast<const char*>(distances.data()), distances.size() * sizeof(float));
+  WriteFileAtomic(path, bytes);
+}
+
+bool LoadMatches(const fs::path& path, int64_t rows, int k, std::vector<int64_t>* labels, std::vector<float>* distances) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return false;
+  const std::string bytes = ReadFile(path);
+  const size_t n = static_cast<size_t>(rows) * k;
+  if (bytes.size() != 8 + 16 + n * (sizeof(int64_t) + sizeof(float)) || std::memcmp(bytes.data(), kMatchMagic, 8) != 0)
+    return false;
+  int64_t hdr[2];
+  std::memcpy(hdr, bytes.data() + 8, sizeof(hdr));
+  if (hdr[0] != rows || hdr[1] != k) return false;
+  labels->resize(n);
+  distances->resize(n);
+  std::memcpy(labels->data(), bytes.data() + 24, n * sizeof(int64_t));
+  std::memcpy(distances->data(), bytes.data() + 24 + n * sizeof(int64_t), n * sizeof(float));
+  return true;
+}
+
+}  // namespace vpr

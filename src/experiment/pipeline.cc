@@ -1,0 +1,414 @@
+#include "experiment/pipeline.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <ctime>
+#include <set>
+
+#include "aggregate/pca.h"
+#include "aggregate/vocabulary.h"
+#include "experiment/describe.h"
+#include "io/caches.h"
+#include "io/sklearn_pca.h"
+#include "search/index.h"
+#include "segments/grid.h"
+#include "util/blas.h"
+#include "util/error.h"
+#include "util/log.h"
+#include "util/progress.h"
+#include "util/strings.h"
+#include "util/thread_pool.h"
+
+namespace vpr {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Every listed image must be in both caches of its split; say which are missing, where.
+void CheckNames(const std::string& split, const std::vector<std::string>& names, const MaskCache& masks,
+                const FeatureCache& features, const std::string& dataset) {
+  if (names.empty()) ThrowInput("dataset '{}' has no {} images", dataset, split);
+  const std::vector<std::string> in_masks = masks.ImageNames(), in_features = features.ImageNames();
+  const std::set<std::string> m(in_masks.begin(), in_masks.end()), f(in_features.begin(), in_features.end());
+  auto report = [&](const std::set<std::string>& have, const fs::path& file, const char* kind, const fs::path& other) {
+    std::vector<std::string> missing;
+    for (const auto& n : names)
+      if (!have.count(n)) missing.push_back(n);
+    if (missing.empty()) return;
+    std::vector<std::string> shown(missing.begin(), missing.begin() + std::min<size_t>(missing.size(), 5));
+    const bool in_other = (kind[0] == 'm' ? f : m).count(missing[0]) > 0;
+    ThrowInput("dataset '{}': {} of {} {} images are missing from the {} cache '{}' (first: '{}'{}){}", dataset,
+               missing.size(), names.size(), split, kind, file.string(), Join(shown, "', '"),
+               missing.size() > 5 ? ", ..." : "",
+               in_other ? fmt::format("; '{}' is present in '{}'", missing[0], other.string()) : "");
+  };
+  report(m, masks.path(), "masks", features.path());
+  report(f, features.path(), "features", masks.path());
+}
+
+std::string FileStamp(const fs::path& p) {
+  std::error_code ec;
+  const auto size = fs::file_size(p, ec);
+  const auto t = fs::last_write_time(p, ec).time_since_epoch().count();
+  return fmt::format("{}:{}:{}", fs::absolute(p).string(), size, t);
+}
+
+// What the artefacts depend on besides the configuration: the image lists and the cache files.
+std::string DatasetIdentity(const Dataset& ds, const CacheFiles& files, const fs::path& vocab) {
+  return fmt::format("{}|{}|{}|{}x{}|{}x{}|{}|{}|{}|{}|{}", ds.name, HexKey(Join(ds.db_images, "\n")),
+                     HexKey(Join(ds.q_images, "\n")), ds.image_width, ds.image_height, ds.sam_width, ds.sam_height,
+                     FileStamp(files.db_masks), FileStamp(files.q_masks), FileStamp(files.db_features),
+                     FileStamp(files.q_features), FileStamp(vocab));
+}
+
+struct SplitInput {
+  std::string split;  // "database" / "query"
+  const std::vector<std::string>* names;
+  const MaskCache* masks;
+  const FeatureCache* features;
+};
+
+// Reads and describes image i of a split; errors get the dataset, split and image index prepended.
+ImageDescription DescribeOne(const SplitInput& in, size_t i, const Dataset& ds, const ImageDescriber& d,
+                             const Vocabulary& vocab, bool global, bool keep_vlad) {
+  const std::string& name = (*in.names)[i];
+  try {
+    ImageMasks masks;
+    masks.image = name;
+    if (!global) {  // the global (AnyLoc) baseline needs no masks
+      masks = in.masks->Read(name, false, ds.sam_height, ds.sam_width);
+      if (masks.count() == 0) {
+        // SAM found nothing: the image has no segments (a query with none counts as a miss).
+        ImageDescription empty;
+        empty.dim = d.out_dim();
+        return empty;
+      }
+    }
+    const FeatureGrid f = in.features->Read(name, d.grid().grid_h(), d.grid().grid_w(), vocab.dim);
+    return d.Describe(masks, f, false, keep_vlad);
+  } catch (const InputError& e) {
+    ThrowInput("dataset '{}', {} image {} ('{}'): {}", ds.name, in.split, i, name, e.what());
+  }
+}
+
+SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const ImageDescriber& d,
+                               const Vocabulary& vocab, const PipelineConfig& cfg, const fs::path& dir,
+                               const std::string& prefix, int threads, int64_t part_bytes) {
+  const int64_t n = static_cast<int64_t>(in.names->size());
+  SplitDescriptors out;
+  out.dim = d.out_dim();
+  const int64_t done = dir.empty() ? 0 : LoadDescriptorParts(dir, prefix, out.dim, n, &out);
+  if (done > 0) LogInfo("{}: reusing descriptors of {} of {} images from '{}'", in.split, done, n, dir.string());
+  if (done == n) return out;
+  std::optional<DescriptorPartWriter> writer;
+  if (!dir.empty()) writer.emplace(dir, prefix, out.dim, done, part_bytes);
+  Progress progress(fmt::format("{} descriptors", in.split), static_cast<size_t>(n - done));
+  const size_t window = static_cast<size_t>(2 * threads);
+  std::vector<ImageDescription> slots(window);
+  const bool global = cfg.regions.source == "global";
+  OrderedParallel(
+      static_cast<size_t>(n - done), threads, window,
+      [&](size_t i, int) { slots[i % window] = DescribeOne(in, static_cast<size_t>(done) + i, ds, d, vocab, global, false); },
+      [&](size_t i) {
+        ImageDescription& r = slots[i % window];
+        if (r.num_segments == 0 && !global)
+          LogWarn("dataset '{}': {} image '{}' has zero masks in '{}': it yields no segments{}", ds.name, in.split,
+                  (*in.names)[done + i], in.masks->path().string(),
+                  in.split == "query" ? " and counts as a miss" : " and cannot be retrieved");
+        out.Append(r.descriptors.data(), r.num_segments);
+        if (writer) writer->Add(r.descriptors.data(), r.num_segments);
+        r = ImageDescription();
+        progress.Tick();
+      });
+  if (writer) writer->Flush();
+  progress.Finish();
+  return out;
+}
+
+// SPEC 1.4: database SuperSegment descriptors (float32) for the PCA fit: per image a random subset of
+// int(S * min(1, max_samples / total)) segments, stopping after the image that reaches max_samples.
+// Subsets come from a per-image seeded shuffle (independent of the thread count); with ratio 1 all segments
+// are taken in their natural order.
+std::vector<float> SamplePcaTraining(const SplitInput& in, const Dataset& ds, const PipelineConfig& cfg,
+                                     const GridMapping& grid, const Vocabulary& vocab, int threads,
+                                     int64_t* n_samples, double* ratio_out) {
+  const int64_t n = static_cast<int64_t>(in.names->size());
+  int64_t total = 0;
+  for (const auto& name : *in.names) total += cfg.regions.source == "global" ? 1 : in.masks->CountMasks(name);
+  if (total == 0) ThrowInput("dataset '{}': the database has no segments to fit a PCA on", ds.name);
+  const double ratio = std::min(1.0, static_cast<double>(cfg.pca.max_samples) / static_cast<double>(total));
+  *ratio_out = ratio;
+  PipelineConfig raw = cfg;
+  raw.pca.enabled = false;
+  ImageDescriber vlad_only(raw, grid, vocab, nullptr);
+  const int dim = vlad_only.out_dim();
+  std::vector<float> X;
+  int64_t accumulated = 0;
+  std::atomic<bool> stop{false};
+  const size_t window = static_cast<size_t>(2 * threads);
+  std::vector<std::vector<float>> slots(window);
+  Progress progress("PCA training descriptors", static_cast<size_t>(n));
+  OrderedParallel(
+      static_cast<size_t>(n), threads, window,
+      [&](size_t i, int) {
+        slots[i % window].clear();
+        if (stop) return;
+        ImageDescription r = DescribeOne(in, i, ds, vlad_only, vocab, cfg.regions.source == "global", false);
+        const int S = r.num_segments;
+        const auto take = static_cast<int64_t>(static_cast<double>(S) * ratio);  // Python int() truncation
+        std::vector<int> rows(S);
+        for (int s = 0; s < S; ++s) rows[s] = s;
+        if (ratio < 1.0) {
+          std::mt19937_64 rng(DeriveSeed(cfg.pca.seed, i));
+          for (int s = S - 1; s > 0; --s) std::swap(rows[s], rows[rng() % static_cast<uint64_t>(s + 1)]);
+        }
+        auto& slot = slots[i % window];
+        slot.resize(static_cast<size_t>(take) * dim);
+        for (int64_t j = 0; j < take; ++j)
+          std::copy_n(r.descriptors.data() + static_cast<size_t>(rows[j]) * dim, dim, slot.data() + j * dim);
+      },
+      [&](size_t i) {
+        progress.Tick();
+        if (accumulated >= cfg.pca.max_samples) return;
+        auto& slot = slots[i % window];
+        X.insert(X.end(), slot.begin(), slot.end());
+        accumulated += static_cast<int64_t>(slot.size() / dim);
+        slot = std::vector<float>();
+        if (accumulated >= cfg.pca.max_samples) stop = true;
+      });
+  progress.Finish();
+  *n_samples = accumulated;
+  return X;
+}
+
+nlohmann::ordered_json YamlToJson(const YAML::Node& n) {
+  if (n.IsMap()) {
+    nlohmann::ordered_json j = nlohmann::ordered_json::object();
+    for (const auto& kv : n) j[kv.first.as<std::string>()] = YamlToJson(kv.second);
+    return j;
+  }
+  if (n.IsSequence()) {
+    nlohmann::ordered_json j = nlohmann::ordered_json::array();
+    for (const auto& v : n) j.push_back(YamlToJson(v));
+    return j;
+  }
+  if (n.IsNull()) return nullptr;
+  const std::string s = n.as<std::string>();
+  if (s == "true") return true;
+  if (s == "false") return false;
+  try {
+    size_t pos = 0;
+    const long long v = std::stoll(s, &pos);
+    if (pos == s.size()) return v;
+    const double d = std::stod(s, &pos);
+    if (pos == s.size()) return d;
+  } catch (...) {
+  }
+  return s;
+}
+
+fs::path ResolvePath(const fs::path& p, const Dataset& ds) {
+  if (p.is_absolute() || ds.root.empty()) return p;
+  std::error_code ec;
+  if (fs::exists(p, ec)) return p;
+  return ds.root / p;
+}
+
+}  // namespace
+
+RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx, const RunOptions& opt) {
+  cfg.Check();
+  const auto t_total = Clock::now();
+  const int threads = ResolveThreads(opt.threads);
+  TakeWarnings();  // start a fresh warning list for this run
+  nlohmann::ordered_json times = nlohmann::ordered_json::object();
+
+  const CacheFiles& files = ds.Caches(cfg.backbone);
+  auto t0 = Clock::now();
+  const MaskCache dbm(files.db_masks), qm(files.q_masks);
+  const FeatureCache dbf(files.db_features, files.features_dataset), qf(files.q_features, files.features_dataset);
+  CheckNames("database", ds.db_images, dbm, dbf, ds.name);
+  CheckNames("query", ds.q_images, qm, qf, ds.name);
+  if (ds.gt.num_queries() != ds.q_images.size())
+    ThrowInput("dataset '{}': the ground truth has {} queries but there are {} query images", ds.name,
+               ds.gt.num_queries(), ds.q_images.size());
+  const fs::path vocab_path = ResolveVocabulary(ds, cfg.vocabulary, cfg.backbone, ctx);
+  const Vocabulary vocab = Vocabulary::Load(vocab_path);
+  const GridMapping grid(ds.image_width, ds.image_height, ds.sam_width, ds.sam_height);
+  times["open"] = Seconds(t0);
+
+  const std::string identity = DatasetIdentity(ds, files, vocab_path);
+  fs::path key_dir, pca_dir;
+  if (!opt.work_dir.empty()) {
+    key_dir = opt.work_dir / ds.name / HexKey(identity + "#" + cfg.DescriptorKey());
+    EnsureDir(key_dir);
+    WriteFileAtomic(key_dir / "key.txt", identity + "\n" + cfg.DescriptorKey() + "\n");
+    pca_dir = opt.work_dir / ds.name / ("pca-" + HexKey(identity + "#" + cfg.PcaKey()));
+  }
+
+  // BLAS runs single-threaded inside our per-image workers (see util/blas.h).
+  const ScopedBlasThreads blas_one(1);
+
+  // ---- PCA (SPEC 1.4 / step 7) ----
+  std::optional<PcaModel> pca;
+  nlohmann::ordered_json pca_info = nullptr;
+  const SplitInput db_in{"database", &ds.db_images, &dbm, &dbf};
+  const SplitInput q_in{"query", &ds.q_images, &qm, &qf};
+  if (cfg.pca.enabled) {
+    t0 = Clock::now();
+    if (!cfg.pca.model.empty()) {
+      const fs::path p = ResolvePath(cfg.pca.model, ds);
+      pca = PcaModel::FromSklearn(LoadSklearnPca(p));
+      pca_info = {{"source", "file"}, {"path", p.string()}, {"components", pca->n_components}};
+      if (pca->n_components != cfg.pca.components)
+        LogWarn("PCA model '{}' has {} components; pca.components = {} is ignored", p.string(), pca->n_components,
+                cfg.pca.components);
+      times["pca_load"] = Seconds(t0);
+    } else if (!pca_dir.empty() && fs::exists(pca_dir / "pca.pkl")) {
+      pca = PcaModel::FromSklearn(LoadSklearnPca(pca_dir / "pca.pkl"));
+      pca_info = nlohmann::ordered_json::parse(ReadFile(pca_dir / "pca.json"));
+      pca_info["reused"] = true;
+      LogInfo("reusing the PCA fitted earlier ({})", (pca_dir / "pca.pkl").string());
+      times["pca_load"] = Seconds(t0);
+    } else {
+      int64_t n_samples = 0;
+      double ratio = 1.0;
+      std::vector<float> X = SamplePcaTraining(db_in, ds, cfg, grid, vocab, threads, &n_samples, &ratio);
+      const double t_sample = Seconds(t0);
+      const auto t1 = Clock::now();
+      PcaFitOptions fo;
+      fo.n_components = cfg.pca.components;
+      fo.whiten = cfg.pca.whiten;
+      fo.solver = cfg.pca.solver;
+      fo.seed = cfg.pca.seed;
+      fo.threads = threads;
+      PcaFitReport report;
+      {
+        const ScopedBlasThreads blas_all(threads);  // one big fit: let BLAS use every core
+        pca = FitPca(X.data(), n_samples, vocab.num_clusters * vocab.dim, fo, &report);
+      }
+      X = std::vector<float>();
+      const double t_fit = Seconds(t1);
+      pca_info = {{"source", "fit"},          {"samples", n_samples},       {"sampling_ratio", ratio},
+                  {"seed", cfg.pca.seed},     {"solver", report.solver},    {"components", pca->n_components},
+                  {"sample_seconds", t_sample}, {"fit_seconds", t_fit}};
+      if (!pca_dir.empty()) {
+        SaveSklearnPca(pca_dir / "pca.pkl", pca->ToSklearn());
+        WriteFileAtomic(pca_dir / "pca.json", pca_info.dump(2));
+        pca_info["path"] = (pca_dir / "pca.pkl").string();
+      }
+      times["pca_sample"] = t_sample;
+      times["pca_fit"] = t_fit;
+    }
+  }
+
+  // ---- descriptors (steps 1-7) ----
+  const ImageDescriber describer(cfg, grid, vocab, pca ? &*pca : nullptr);
+  RunOutput out;
+  t0 = Clock::now();
+  out.db = DescribeSplit(db_in, ds, describer, vocab, cfg, key_dir, "db", threads, opt.part_bytes);
+  times["db_descriptors"] = Seconds(t0);
+  t0 = Clock::now();
+  out.q = DescribeSplit(q_in, ds, describer, vocab, cfg, key_dir, "q", threads, opt.part_bytes);
+  times["query_descriptors"] = Seconds(t0);
+  if (out.db.segments() == 0) ThrowInput("dataset '{}': no database image has any segment", ds.name);
+
+  // ---- search (step 8) ----
+  t0 = Clock::now();
+  std::unique_ptr<Index> index = MakeIndex(cfg.index.spec, out.db.dim, threads);
+  index->Add(out.db.data.data(), out.db.segments());
+  times["index_build"] = Seconds(t0);
+  const int k = cfg.index.search_k;
+  out.matches.rows = out.q.segments();
+  out.matches.k = k;
+  const fs::path match_file =
+      key_dir.empty() ? fs::path() : key_dir / fmt::format("matches-{}.bin", HexKey(index->name() + fmt::format(":k{}", k)));
+  t0 = Clock::now();
+  if (match_file.empty() || !LoadMatches(match_file, out.matches.rows, k, &out.matches.labels, &out.matches.distances)) {
+    SearchResult sr = index->Search(out.q.data.data(), out.q.segments(), k);
+    out.matches.labels = std::move(sr.labels);
+    out.matches.distances = std::move(sr.distances);
+    if (!match_file.empty()) SaveMatches(match_file, out.matches.rows, k, out.matches.labels, out.matches.distances);
+    times["search"] = Seconds(t0);
+  } else {
+    times["search_reused"] = Seconds(t0);
+  }
+
+  // ---- ranking (step 9) and Recall@K (step 10) ----
+  t0 = Clock::now();
+  RankingOptions ro = cfg.ranking;
+  ro.top_k = EffectiveTopK(cfg);
+  out.ranking = RankImages(out.matches, out.q.offsets, out.db.ImageOfSegment(), ro);
+  times["rank"] = Seconds(t0);
+  RecallOptions rec;
+  rec.ks = cfg.eval.recall_at;
+  rec.queries_without_positives =
+      cfg.eval.queries_without_positives == "auto" ? ds.queries_without_positives : cfg.eval.queries_without_positives;
+  out.recall = ComputeRecall(out.ranking.images, ds.gt.positives, rec);
+  times["total"] = Seconds(t_total);
+
+  // ---- result ----
+  nlohmann::ordered_json& j = out.result;
+  j["vprbench_version"] = "0.1.0";
+  j["config"] = cfg.CanonicalString();
+  j["config_id"] = HexKey(cfg.CanonicalString());
+  j["dataset"] = {{"name", ds.name},
+                  {"descriptor", ds.descriptor.string()},
+                  {"adapter", ds.adapter},
+                  {"root", ds.root.string()},
+                  {"db_images", ds.db_images.size()},
+                  {"query_images", ds.q_images.size()},
+                  {"image_size", {ds.image_width, ds.image_height}},
+                  {"sam_size", {ds.sam_width, ds.sam_height}},
+                  {"caches",
+                   {{"db_masks", files.db_masks.string()},
+                    {"q_masks", files.q_masks.string()},
+                    {"db_features", files.db_features.string()},
+                    {"q_features", files.q_features.string()}}},
+                  {"ground_truth",
+                   {{"rule", ds.gt.rule},
+                    {"radius", ds.gt.radius},
+                    {"radius_unit", ds.gt.radius_unit},
+                    {"source", ds.gt.source},
+                    {"queries_with_positives", ds.gt.num_with_positives()}}}};
+  j["options"] = YamlToJson(cfg.ToYaml());
+  j["seeds"] = {{"pca", cfg.pca.seed}};
+  j["vocabulary"] = {{"path", vocab_path.string()}, {"clusters", vocab.num_clusters}, {"dim", vocab.dim}};
+  j["pca"] = pca_info;
+  nlohmann::ordered_json recall = nlohmann::ordered_json::object();
+  for (size_t i = 0; i < out.recall.ks.size(); ++i) recall[std::to_string(out.recall.ks[i])] = out.recall.recall[i];
+  j["recall"] = recall;
+  j["recall_denominator"] = out.recall.denominator;
+  j["queries_without_positives"] = rec.queries_without_positives;
+  j["num_queries"] = out.recall.num_queries;
+  j["segments"] = {{"database", out.db.segments()}, {"query", out.q.segments()}};
+  j["descriptor_dim"] = out.db.dim;
+  j["index"] = {{"spec", index->name()}, {"search_k", k}, {"storage_bytes", index->StorageBytes()}};
+  j["storage_bytes"] = index->StorageBytes();
+  j["ranking"] = {{"sims_min", out.ranking.sims_min}, {"sims_max", out.ranking.sims_max}, {"top_k", ro.top_k}};
+  j["time_s"] = times;
+  const double search_s = times.contains("search") ? times["search"].get<double>() : 0.0;
+  j["retrieval_ms_per_query"] = ds.q_images.empty() ? 0.0 : 1000.0 * search_s / ds.q_images.size();
+  j["threads"] = threads;
+  j["warnings"] = TakeWarnings();
+  j["predictions"] = out.ranking.images;
+  j["first_hit"] = out.recall.first_hit;
+  {
+    const std::time_t now = std::time(nullptr);
+    char buf[32];
+    std::strftime(buf, sizeof(buf), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+    j["created_utc"] = buf;
+  }
+  if (!opt.output.empty()) WriteFileAtomic(opt.output, j.dump(1) + "\n");
+  return out;
+}
+
+std::string FormatRecallLine(const nlohmann::ordered_json& r) {
+  std::vector<std::string> parts;
+  for (const auto& [k, v] : r.at("recall").items()) parts.push_back(fmt::format("R@{} {:.2f}", k, 100.0 * v.get<double>()));
+  return Join(parts, "  ");
+}
+
+}  // namespace vpr

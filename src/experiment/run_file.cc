@@ -1,0 +1,221 @@
+#include "experiment/run_file.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cstdlib>
+#include <set>
+
+#include "experiment/config.h"
+#include "experiment/pipeline.h"
+#include "util/error.h"
+#include "util/log.h"
+#include "util/strings.h"
+
+#ifndef VPRBENCH_SOURCE_DIR
+#define VPRBENCH_SOURCE_DIR "."
+#endif
+
+namespace vpr {
+
+YAML::Node MergeYaml(const YAML::Node& base, const YAML::Node& over) {
+  if (!over || over.IsNull()) return YAML::Clone(base);
+  if (!base || !base.IsMap() || !over.IsMap()) return YAML::Clone(over);
+  YAML::Node out = YAML::Clone(base);
+  for (const auto& kv : over) {
+    const std::string key = kv.first.as<std::string>();
+    out[key] = MergeYaml(base[key], kv.second);
+  }
+  return out;
+}
+
+YAML::Node ParseOverride(const std::string& a) {
+  const size_t eq = a.find('=');
+  if (eq == std::string::npos || eq == 0) ThrowConfig("--set '{}': expected KEY=VALUE, e.g. regions.order=2", a);
+  const std::vector<std::string> keys = Split(a.substr(0, eq), '.');
+  YAML::Node value = YAML::Load(a.substr(eq + 1));
+  for (auto it = keys.rbegin(); it != keys.rend(); ++it) {
+    YAML::Node n;
+    n[*it] = value;
+    value = n;
+  }
+  return value;
+}
+
+std::string Slug(const std::string& label) {
+  std::string s;
+  for (char c : label) {
+    if (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '.')
+      s += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    else if (!s.empty() && s.back() != '_')
+      s += '_';
+  }
+  while (!s.empty() && s.back() == '_') s.pop_back();
+  return s.empty() ? "cell" : s;
+}
+
+std::string RecallTable(const std::vector<CellResult>& cells) {
+  if (cells.empty()) return "";
+  std::vector<std::string> ks;
+  for (const auto& [k, v] : cells[0].result.at("recall").items()) ks.push_back(k);
+  std::string out = "| configuration |";
+  std::string rule = "|---|";
+  for (const auto& k : ks) {
+    out += " R@" + k + " |";
+    rule += "---:|";
+  }
+  out += " DB segments | storage | ms/query |\n";
+  rule += "---:|---:|---:|\n";
+  out += rule;
+  for (const auto& c : cells) {
+    const auto& r = c.result;
+    out += "| " + c.label + " |";
+    for (const auto& k : ks) out += fmt::format(" {:.1f} |", 100.0 * r.at("recall").value(k, 0.0));
+    out += fmt::format(" {} | {} | {:.3f} |\n", r.at("segments").at("database").get<int64_t>(),
+                       FormatBytes(r.at("storage_bytes").get<double>()), r.at("retrieval_ms_per_query").get<double>());
+  }
+  return out;
+}
+
+namespace {
+
+fs::path FromEnvOr(const char* var, const fs::path& fallback) {
+  const char* v = std::getenv(var);
+  return v && *v ? fs::path(v) : fallback;
+}
+
+}  // namespace
+
+RunFileSummary RunConfigFile(const RunFileOptions& o) {
+  const fs::path config_path = o.config;
+  YAML::Node doc;
+  try {
+    doc = YAML::LoadFile(config_path.string());
+  } catch (const YAML::BadFile&) {
+    ThrowInput("cannot read run configuration '{}'", config_path.string());
+  } catch (const YAML::Exception& e) {
+    ThrowConfig("'{}': YAML error at line {}, column {}: {}", config_path.string(), e.mark.line + 1, e.mark.column + 1,
+                e.msg);
+  }
+  if (!doc.IsMap()) ThrowConfig("'{}': expected a mapping with at least 'dataset'", config_path.string());
+  for (const auto& kv : doc) {
+    const std::string k = kv.first.as<std::string>();
+    static const std::set<std::string> known = {"name", "dataset", "data_root", "vocab_root", "pipeline",
+                                                "variants", "output", "threads", "description"};
+    if (!known.count(k))
+      ThrowConfig("'{}': unknown key '{}' (known: name, description, dataset, data_root, vocab_root, pipeline, variants, output, threads)",
+                  config_path.string(), k);
+  }
+  if (!doc["dataset"]) ThrowConfig("'{}': 'dataset' is required", config_path.string());
+  const fs::path config_dir = fs::absolute(config_path).parent_path();
+
+  RunFileSummary summary;
+  summary.name = doc["name"] ? doc["name"].as<std::string>() : config_path.stem().string();
+
+  DatasetContext ctx;
+  if (!o.data_root.empty())
+    ctx.data_root = o.data_root;
+  else if (doc["data_root"])
+    ctx.data_root = config_dir / doc["data_root"].as<std::string>();
+  else
+    ctx.data_root = FromEnvOr("VPRBENCH_DATA", config_dir);
+  ctx.data_root = fs::absolute(ctx.data_root);
+  if (!o.vocab_root.empty())
+    ctx.vocab_root = o.vocab_root;
+  else if (doc["vocab_root"])
+    ctx.vocab_root = config_dir / doc["vocab_root"].as<std::string>();
+  else
+    ctx.vocab_root = FromEnvOr("VPRBENCH_VOCAB_ROOT", ctx.data_root / "cache/vocabulary/dinov2_vitg14/l31_value_c32");
+  ctx.descriptors_dir = !o.datasets_dir.empty() ? fs::path(o.datasets_dir)
+                                                : FromEnvOr("VPRBENCH_DATASETS", fs::path(VPRBENCH_SOURCE_DIR) / "datasets");
+
+  // A dataset given as a relative YAML path is looked up beside the config, then under the data root.
+  YAML::Node ds_node = doc["dataset"];
+  if (ds_node.IsScalar()) {
+    const std::string s = ds_node.as<std::string>();
+    if (EndsWith(s, ".yaml") || EndsWith(s, ".yml")) {
+      fs::path p = s;
+      if (p.is_relative()) p = fs::exists(config_dir / p) ? config_dir / p : ctx.data_root / p;
+      ds_node = YAML::Node(p.string());
+    }
+  }
+  const Dataset ds = LoadDataset(ds_node, ctx);
+  summary.dataset = ds.name;
+
+  summary.out_dir = !o.out.empty()          ? fs::path(o.out)
+                    : doc["output"] ? fs::path(doc["output"].as<std::string>())
+                                    : fs::path("results") / summary.name;
+  RunOptions ro;
+  ro.work_dir = o.work_dir.empty() ? summary.out_dir / "work" : fs::path(o.work_dir);
+  ro.threads = o.threads > 0 ? o.threads : (doc["threads"] ? doc["threads"].as<int>() : 0);
+
+  YAML::Node base = doc["pipeline"] ? doc["pipeline"] : YAML::Node(YAML::NodeType::Map);
+  for (const auto& a : o.overrides) base = MergeYaml(base, ParseOverride(a));
+
+  struct Cell {
+    std::string label;
+    PipelineConfig config;
+  };
+  std::vector<Cell> cells;
+  if (doc["variants"]) {
+    if (!doc["variants"].IsSequence()) ThrowConfig("'{}': 'variants' must be a list", config_path.string());
+    size_t i = 0;
+    for (const auto& v : doc["variants"]) {
+      if (!v.IsMap() || !v["label"])
+        ThrowConfig("'{}': variant {} needs a 'label' and pipeline keys", config_path.string(), i);
+      const std::string label = v["label"].as<std::string>();
+      YAML::Node over = YAML::Clone(v);
+      over.remove("label");
+      try {
+        cells.push_back({label, PipelineConfig::FromYaml(MergeYaml(base, over))});
+      } catch (const ConfigError& e) {
+        ThrowConfig("'{}', variant '{}': {}", config_path.string(), label, e.what());
+      }
+      ++i;
+    }
+  } else {
+    try {
+      cells.push_back({summary.name, PipelineConfig::FromYaml(base)});
+    } catch (const ConfigError& e) {
+      ThrowConfig("'{}': {}", config_path.string(), e.what());
+    }
+  }
+
+  for (const auto& cell : cells) {
+    if (!o.only.empty() && std::find(o.only.begin(), o.only.end(), cell.label) == o.only.end()) continue;
+    CellResult r;
+    r.label = cell.label;
+    r.file = summary.out_dir / (Slug(cell.label) + ".json");
+    const std::string canonical = cell.config.CanonicalString();
+    std::error_code ec;
+    if (!o.force && fs::exists(r.file, ec)) {
+      try {
+        auto prev = nlohmann::ordered_json::parse(ReadFile(r.file));
+        if (prev.value("config", "") == canonical && prev.at("dataset").value("name", "") == ds.name) {
+          LogInfo("{}: result exists ({}), not recomputed", cell.label, r.file.string());
+          r.result = std::move(prev);
+          r.reused = true;
+          summary.cells.push_back(std::move(r));
+          continue;
+        }
+      } catch (const std::exception&) {
+        LogWarn("'{}' is not a usable result; recomputing it", r.file.string());
+      }
+    }
+    LogInfo("{}: {}", cell.label, canonical);
+    RunOptions cro = ro;
+    cro.output.clear();  // written below, with the label
+    RunOutput out = RunPipeline(ds, cell.config, ctx, cro);
+    nlohmann::ordered_json j;
+    j["label"] = cell.label;
+    j["experiment"] = summary.name;
+    for (auto& [k, v] : out.result.items()) j[k] = v;
+    WriteFileAtomic(r.file, j.dump(1) + "\n");
+    LogInfo("{}: {}", cell.label, FormatRecallLine(j));
+    r.result = std::move(j);
+    summary.cells.push_back(std::move(r));
+  }
+  summary.table = RecallTable(summary.cells);
+  return summary;
+}
+
+}  // namespace vpr

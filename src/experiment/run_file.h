@@ -1,0 +1,53 @@
+// Run configuration files (docs/config.md): a dataset, a base pipeline configuration and optional labelled
+// variants (partial overrides, deep-merged into the base). Each cell writes one JSON result; a cell whose
+// result file already holds the same canonical configuration is not recomputed (a killed run resumes).
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "util/fs.h"
+
+namespace vpr {
+
+struct RunFileOptions {
+  std::string config;                    // the YAML file
+  std::string data_root, vocab_root, datasets_dir, out, work_dir;  // empty = defaults (see RunConfigFile)
+  int threads = 0;
+  std::vector<std::string> overrides;    // "regions.order=2": pipeline keys
+  std::vector<std::string> only;         // labels of the variants to run (empty = all)
+  bool force = false;
+};
+
+struct CellResult {
+  std::string label;
+  fs::path file;
+  nlohmann::ordered_json result;
+  bool reused = false;
+};
+
+struct RunFileSummary {
+  std::string name, dataset;
+  fs::path out_dir;
+  std::vector<CellResult> cells;
+  std::string table;  // Markdown Recall@K table of the cells
+};
+
+// Resolution of defaults: data root = --data-root, else the file's `data_root` (relative to the file), else
+// $VPRBENCH_DATA, else the file's folder. Vocabulary root = --vocab-root, `vocab_root`, $VPRBENCH_VOCAB_ROOT,
+// else <data root>/cache/vocabulary/dinov2_vitg14/l31_value_c32. Output = --out, `output` (relative to the
+// current folder), else results/<name>. Work dir = --work-dir, else <output>/work.
+RunFileSummary RunConfigFile(const RunFileOptions& options);
+
+// Deep merge: maps merge key by key, anything else in `over` replaces `base`.
+YAML::Node MergeYaml(const YAML::Node& base, const YAML::Node& over);
+// "a.b.c=value" -> {a: {b: {c: value}}} (value parsed as YAML).
+YAML::Node ParseOverride(const std::string& assignment);
+// Markdown table: label | R@K... | DB segments | storage | ms/query.
+std::string RecallTable(const std::vector<CellResult>& cells);
+std::string Slug(const std::string& label);
+
+}  // namespace vpr

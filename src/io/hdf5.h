@@ -1,0 +1,107 @@
+// Thin RAII layer over the HDF5 C API. Debian's HDF5 is built without thread safety, so every call made
+// through this layer holds one process-wide lock; callers may use File objects from any thread.
+// Errors name the file and the path inside it, plus HDF5's own innermost message.
+#pragma once
+
+#include <hdf5.h>
+
+#include <cstdint>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "util/fs.h"
+
+namespace vpr::h5 {
+
+std::recursive_mutex& Lock();
+
+// Owns an hid_t and closes it with the right H5*close.
+class Id {
+ public:
+  Id() = default;
+  Id(hid_t id, herr_t (*closer)(hid_t)) : id_(id), closer_(closer) {}
+  Id(const Id&) = delete;
+  Id& operator=(const Id&) = delete;
+  Id(Id&& o) noexcept : id_(o.id_), closer_(o.closer_) { o.id_ = -1; }
+  Id& operator=(Id&& o) noexcept;
+  ~Id();
+  hid_t get() const { return id_; }
+  bool valid() const { return id_ >= 0; }
+
+ private:
+  hid_t id_ = -1;
+  herr_t (*closer_)(hid_t) = nullptr;
+};
+
+enum class TypeClass { kInteger, kFloat, kEnum, kString, kBitfield, kCompound, kOther };
+
+struct DatasetInfo {
+  std::vector<int64_t> dims;  // empty for scalars
+  TypeClass type_class = TypeClass::kOther;
+  size_t type_size = 0;
+  bool is_signed = true;
+  bool chunked = false;
+  int64_t num_elements() const;
+  std::string Describe() const;  // e.g. "float32 [1, 1536, 34, 45]"
+};
+
+class File {
+ public:
+  static File OpenRead(const fs::path& path);
+  static File Create(const fs::path& path);  // truncates
+
+  File() = default;
+  File(File&&) noexcept = default;
+  File& operator=(File&&) noexcept = default;
+
+  const fs::path& path() const { return path_; }
+  bool Exists(const std::string& obj_path) const;     // every component along the path exists
+  bool IsGroup(const std::string& obj_path) const;
+  bool IsDataset(const std::string& obj_path) const;
+  std::vector<std::string> List(const std::string& group_path) const;  // link names, HDF5 order
+  DatasetInfo Info(const std::string& dataset_path) const;
+
+  // Readers convert to the requested native type (HDF5 conversion); shapes are checked by callers.
+  std::vector<double> ReadDoubles(const std::string& dataset_path, DatasetInfo* info = nullptr) const;
+  std::vector<float> ReadFloats(const std::string& dataset_path, DatasetInfo* info = nullptr) const;
+  std::vector<int64_t> ReadInt64s(const std::string& dataset_path, DatasetInfo* info = nullptr) const;
+  // Boolean masks: h5py's bool enum (int8 FALSE=0/TRUE=1), or 1-byte integers / bitfields; values 0/1.
+  std::vector<uint8_t> ReadBools(const std::string& dataset_path, DatasetInfo* info = nullptr) const;
+  std::vector<std::string> ReadStrings(const std::string& dataset_path) const;  // fixed or variable length
+  // Reads into caller memory (must hold info.num_elements() floats).
+  void ReadFloatsInto(const std::string& dataset_path, float* out) const;
+  void ReadBoolsInto(const std::string& dataset_path, uint8_t* out, const DatasetInfo& info) const;
+
+  bool HasAttribute(const std::string& obj_path, const std::string& name) const;
+  std::string ReadStringAttribute(const std::string& obj_path, const std::string& name) const;
+  double ReadDoubleAttribute(const std::string& obj_path, const std::string& name) const;
+  int64_t ReadIntAttribute(const std::string& obj_path, const std::string& name) const;
+
+  // Writers (the layouts h5py produces): groups are created along the path as needed.
+  void CreateGroup(const std::string& group_path);
+  // chunks empty = contiguous; gzip_level > 0 adds shuffle + deflate (requires chunks).
+  void WriteFloats(const std::string& path, const std::vector<int64_t>& dims, const float* data,
+                   const std::vector<int64_t>& chunks = {}, int gzip_level = 0);
+  void WriteDoubles(const std::string& path, const std::vector<int64_t>& dims, const double* data);
+  void WriteInt64s(const std::string& path, const std::vector<int64_t>& dims, const int64_t* data);
+  void WriteBoolEnum(const std::string& path, const std::vector<int64_t>& dims, const uint8_t* data);
+  void WriteStrings(const std::string& path, const std::vector<std::string>& values);  // vlen UTF-8
+  void WriteStringAttribute(const std::string& obj_path, const std::string& name, const std::string& value);
+  void WriteIntAttribute(const std::string& obj_path, const std::string& name, int64_t value);
+  void WriteDoubleAttribute(const std::string& obj_path, const std::string& name, double value);
+
+ private:
+  Id OpenDataset(const std::string& dataset_path) const;
+  [[noreturn]] void Fail(const std::string& what, const std::string& obj_path) const;
+  fs::path path_;
+  Id file_;
+};
+
+// h5py's chunk-shape heuristic (chunks=True), so files we write look like the ones the Python code wrote.
+std::vector<int64_t> GuessChunks(const std::vector<int64_t>& dims, size_t type_size);
+
+// The innermost message of HDF5's current error stack (empty when none).
+std::string LastHdf5Error();
+
+}  // namespace vpr::h5

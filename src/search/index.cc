@@ -1,0 +1,146 @@
+#include "search/index.h"
+
+#include <charconv>
+#include <cmath>
+#include <limits>
+
+#include "search/flat_index.h"
+#include "search/flann_index.h"
+#include "util/error.h"
+#include "util/strings.h"
+
+#if VPRBENCH_HAVE_FAISS
+#include "search/faiss_index.h"
+#endif
+
+namespace vpr {
+
+SearchResult SearchResult::Padded(int64_t nq, int k) {
+  SearchResult r;
+  r.nq = nq;
+  r.k = k;
+  r.distances.assign(static_cast<size_t>(nq * k), std::numeric_limits<float>::infinity());
+  r.labels.assign(static_cast<size_t>(nq * k), -1);
+  return r;
+}
+
+namespace detail {
+
+void CheckDim(int dim, const char* who) {
+  if (dim < 1) ThrowConfig("{}: dimension must be >= 1, got {}", who, dim);
+}
+
+void CheckK(int k, const char* who) {
+  if (k < 1) ThrowConfig("{}: k must be >= 1, got {}", who, k);
+}
+
+void CheckCount(int64_t n, const char* what, const char* who) {
+  if (n < 0) ThrowConfig("{}: number of {} must be >= 0, got {}", who, what, n);
+}
+
+void CheckFinite(const float* x, int64_t n, int dim, const char* what, const char* who) {
+  const int64_t total = n * dim;
+  for (int64_t i = 0; i < total; ++i)
+    if (!std::isfinite(x[i]))
+      ThrowInput("{}: {} {} has a non-finite value {} at column {}", who, what, i / dim, x[i], i % dim);
+}
+
+}  // namespace detail
+
+void Index::AddMatrix(std::span<const float> x, int64_t cols) {
+  if (cols != dim())
+    ThrowConfig("{}: database vectors have {} columns, the index dimension is {}", name(), cols, dim());
+  if (x.size() % static_cast<size_t>(dim()) != 0)
+    ThrowConfig("{}: {} database values are not a whole number of rows of {}", name(), x.size(), dim());
+  Add(x.data(), static_cast<int64_t>(x.size() / static_cast<size_t>(dim())));
+}
+
+SearchResult Index::SearchMatrix(std::span<const float> q, int64_t cols, int k) const {
+  if (cols != dim()) ThrowConfig("{}: queries have {} columns, the index dimension is {}", name(), cols, dim());
+  if (q.size() % static_cast<size_t>(dim()) != 0)
+    ThrowConfig("{}: {} query values are not a whole number of rows of {}", name(), q.size(), dim());
+  return Search(q.data(), static_cast<int64_t>(q.size() / static_cast<size_t>(dim())), k);
+}
+
+bool HaveFlann() {
+#if VPRBENCH_HAVE_FLANN
+  return true;
+#else
+  return false;
+#endif
+}
+
+bool HaveFaiss() {
+#if VPRBENCH_HAVE_FAISS
+  return true;
+#else
+  return false;
+#endif
+}
+
+namespace {
+
+constexpr const char* kKnownSpecs =
+    "flat, flann-kdtree:TREES:CHECKS, flann-kmeans:BRANCHING:ITERATIONS:CHECKS (optional :seed=N), faiss-flat";
+
+int SpecInt(const std::string& spec, const std::string& field, const std::string& text) {
+  int v = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc() || ptr != text.data() + text.size() || v < 1)
+    ThrowConfig("index spec '{}': {} must be a positive integer, got '{}'", spec, field, text);
+  return v;
+}
+
+// "seed=N" as an optional last field of the FLANN specs.
+bool TakeSeed(const std::string& spec, std::vector<std::string>& parts, long* seed) {
+  if (parts.empty() || !StartsWith(parts.back(), "seed=")) return false;
+  *seed = SpecInt(spec, "seed", parts.back().substr(5));
+  parts.pop_back();
+  return true;
+}
+
+}  // namespace
+
+std::unique_ptr<Index> MakeIndex(const std::string& spec, int dim, int threads) {
+  detail::CheckDim(dim, "MakeIndex");
+  if (threads < 0) ThrowConfig("MakeIndex('{}'): threads must be >= 0 (0 = all cores), got {}", spec, threads);
+  std::vector<std::string> parts = Split(spec, ':');
+  const std::string kind = parts.empty() ? std::string() : parts[0];
+  if (kind == "flat" && parts.size() == 1) {
+    FlatIndexOptions o;
+    o.threads = threads;
+    return std::make_unique<FlatL2Index>(dim, o);
+  }
+  if (kind == "flann-kdtree" || kind == "flann-kmeans") {
+    FlannOptions o;
+    o.threads = threads;
+    TakeSeed(spec, parts, &o.seed);
+    if (kind == "flann-kdtree") {
+      if (parts.size() != 3) ThrowConfig("index spec '{}': expected flann-kdtree:TREES:CHECKS", spec);
+      o.algorithm = FlannOptions::Algorithm::kKdTree;
+      o.trees = SpecInt(spec, "TREES", parts[1]);
+      o.checks = SpecInt(spec, "CHECKS", parts[2]);
+    } else {
+      if (parts.size() != 4) ThrowConfig("index spec '{}': expected flann-kmeans:BRANCHING:ITERATIONS:CHECKS", spec);
+      o.algorithm = FlannOptions::Algorithm::kKMeans;
+      o.branching = SpecInt(spec, "BRANCHING", parts[1]);
+      o.iterations = SpecInt(spec, "ITERATIONS", parts[2]);
+      o.checks = SpecInt(spec, "CHECKS", parts[3]);
+    }
+#if VPRBENCH_HAVE_FLANN
+    return std::make_unique<FlannIndex>(dim, o);
+#else
+    ThrowConfig("index spec '{}': this build has no FLANN (libflann-dev not found)", spec);
+#endif
+  }
+  if (kind == "faiss-flat" && parts.size() == 1) {
+#if VPRBENCH_HAVE_FAISS
+    return std::make_unique<FaissFlatIndex>(dim, threads);
+#else
+    ThrowConfig("index spec '{}': this build has no faiss (configure with libfaiss-dev installed)", spec);
+#endif
+  }
+  ThrowConfig("unknown index spec '{}' (known: {})", spec, kKnownSpecs);
+}
+
+}  // namespace vpr

@@ -1,0 +1,74 @@
+#include "util/fs.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "util/error.h"
+
+namespace vpr {
+
+std::string ReadFile(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) ThrowInput("cannot open '{}': {}", path.string(), std::strerror(errno));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) ThrowInput("error reading '{}'", path.string());
+  return ss.str();
+}
+
+void EnsureDir(const fs::path& dir) {
+  if (dir.empty()) return;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) Throw("cannot create directory '{}': {}", dir.string(), ec.message());
+}
+
+void WriteFileAtomic(const fs::path& path, std::string_view bytes) {
+  EnsureDir(path.parent_path());
+  std::random_device rd;
+  const fs::path tmp = path.string() + fmt::format(".tmp{:08x}", rd());
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) Throw("cannot create '{}': {}", tmp.string(), std::strerror(errno));
+  size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      const int e = errno;
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      Throw("cannot write '{}': {}", tmp.string(), std::strerror(e));
+    }
+    done += static_cast<size_t>(w);
+  }
+  // fsync before rename: after a crash the file is either absent or complete.
+  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+    ::unlink(tmp.c_str());
+    Throw("cannot flush '{}': {}", tmp.string(), std::strerror(errno));
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    ::unlink(tmp.c_str());
+    Throw("cannot rename '{}' to '{}': {}", tmp.string(), path.string(), ec.message());
+  }
+}
+
+uint64_t Fnv1a64(std::string_view s) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+std::string HexKey(std::string_view s) { return fmt::format("{:016x}", Fnv1a64(s)); }
+
+}  // namespace vpr

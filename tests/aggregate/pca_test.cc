@@ -1,0 +1,396 @@
+#include "aggregate/pca.h"
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "io/hdf5.h"
+#include "test_support.h"
+#include "util/error.h"
+
+namespace vpr {
+namespace {
+
+double Dot(const float* a, const float* b, int64_t d) {
+  double s = 0;
+  for (int64_t j = 0; j < d; ++j) s += double{a[j]} * b[j];
+  return s;
+}
+
+double MaxAbsDiff(const std::vector<float>& a, const std::vector<double>& b) {
+  EXPECT_EQ(a.size(), b.size());
+  double m = 0;
+  for (size_t i = 0; i < a.size() && i < b.size(); ++i) m = std::max(m, std::abs(double{a[i]} - b[i]));
+  return m;
+}
+
+double MaxAbsDiff(const std::vector<float>& a, const std::vector<float>& b) {
+  EXPECT_EQ(a.size(), b.size());
+  double m = 0;
+  for (size_t i = 0; i < a.size() && i < b.size(); ++i) m = std::max(m, std::abs(double{a[i]} - double{b[i]}));
+  return m;
+}
+
+// Points x_i = (1, 1) + t_i (1, 2) with t = (-2, -1, 3): one direction (1, 2)/sqrt(5), centred coordinates
+// t_i sqrt(5), S^2 = 5 * 14 = 70, explained variance 70 / 2 = 35 = total variance (7 + 28).
+std::vector<float> LinePoints2D() { return {-1, -3, 0, -1, 4, 7}; }
+
+TEST(Pca, TinyLineExactByHand) {
+  for (const char* solver : {"exact", "exact-gram", "exact-covariance"}) {
+    SCOPED_TRACE(solver);
+    std::vector<float> x = LinePoints2D();
+    PcaFitOptions o;
+    o.n_components = 1;
+    o.solver = solver;
+    PcaFitReport rep;
+    const PcaModel m = FitPca(x.data(), 3, 2, o, &rep);
+    EXPECT_EQ(rep.solver, std::string(solver) == "exact" ? "exact-covariance" : solver);
+    EXPECT_EQ(m.solver, rep.solver);
+    ASSERT_EQ(m.mean.size(), 2u);
+    EXPECT_FLOAT_EQ(m.mean[0], 1.0f);
+    EXPECT_FLOAT_EQ(m.mean[1], 1.0f);
+    EXPECT_NEAR(m.explained_variance[0], 35.0f, 1e-4);
+    EXPECT_NEAR(m.singular_values[0], std::sqrt(70.0f), 1e-5);
+    EXPECT_NEAR(m.explained_variance_ratio[0], 1.0f, 1e-6);
+    EXPECT_NEAR(m.noise_variance, 0.0, 1e-4);
+    // svd_flip: the sample with the largest |u| is t = 3 (index 2), whose coordinate must be positive.
+    EXPECT_NEAR(m.components[0], 1.0 / std::sqrt(5.0), 1e-6);
+    EXPECT_NEAR(m.components[1], 2.0 / std::sqrt(5.0), 1e-6);
+    EXPECT_EQ(m.n_samples, 3);
+    // The caller's buffer was centred in place.
+    EXPECT_FLOAT_EQ(x[4], 3.0f);
+    EXPECT_FLOAT_EQ(x[5], 6.0f);
+
+    // transform((4, 7)) = 3 sqrt(5) / sqrt(35) = 3 / sqrt(7); normalised: 1.
+    const std::vector<double> q = {4, 7, 1, 1};
+    for (PcaPrecision p : {PcaPrecision::kFloat32, PcaPrecision::kFloat64}) {
+      float out[2];
+      PcaTransform(m, q.data(), 2, out, p, false);
+      EXPECT_NEAR(out[0], 3.0 / std::sqrt(7.0), 1e-6);
+      EXPECT_NEAR(out[1], 0.0, 1e-6);
+      PcaTransform(m, q.data(), 1, out, p, true);
+      EXPECT_NEAR(out[0], 1.0, 1e-7);
+    }
+  }
+}
+
+TEST(Pca, SignFollowsLargestLeftSingularEntry) {
+  // Same line, t = (2, 1, -3): now the largest |t| is negative, so the component flips to -(1, 2)/sqrt(5).
+  std::vector<float> x = {3, 5, 2, 3, -2, -5};
+  PcaFitOptions o;
+  o.n_components = 1;
+  const PcaModel m = FitPca(x.data(), 3, 2, o);
+  EXPECT_NEAR(m.components[0], -1.0 / std::sqrt(5.0), 1e-6);
+  EXPECT_NEAR(m.components[1], -2.0 / std::sqrt(5.0), 1e-6);
+}
+
+TEST(Pca, NoWhitening) {
+  std::vector<float> x = LinePoints2D();
+  PcaFitOptions o;
+  o.n_components = 1;
+  o.whiten = false;
+  const PcaModel m = FitPca(x.data(), 3, 2, o);
+  const std::vector<float> q = {4, 7};
+  float out = 0;
+  PcaTransform(m, q.data(), 1, &out, PcaPrecision::kFloat32, false);
+  EXPECT_NEAR(out, 3.0 * std::sqrt(5.0), 1e-5);
+}
+
+TEST(Pca, RankDeficientDataAreRejected) {
+  std::vector<float> x = LinePoints2D();
+  PcaFitOptions o;
+  o.n_components = 2;
+  EXPECT_THROW_WITH(FitPca(x.data(), 3, 2, o), "numerical rank 1", "n_components = 2");
+}
+
+TEST(Pca, BadInputsAndOptions) {
+  std::vector<float> x = LinePoints2D();
+  PcaFitOptions o;
+  o.n_components = 3;
+  EXPECT_THROW_WITH(FitPca(x.data(), 3, 2, o), "pca.n_components = 3", "min(3, 2)");
+  o.n_components = 1;
+  EXPECT_THROW_WITH(FitPca(x.data(), 1, 2, o), "1 samples");
+  x[3] = std::nanf("");
+  EXPECT_THROW_WITH(FitPca(x.data(), 3, 2, o), "sample 1 feature 1 is nan");
+  PcaFitOptions bad;
+  bad.solver = "arpack";
+  EXPECT_THROW_WITH(bad.Check(), "pca.solver = 'arpack'");
+  bad = {};
+  bad.power_iterations = -1;
+  EXPECT_THROW_WITH(bad.Check(), "pca.power_iterations = -1");
+  bad = {};
+  bad.oversamples = -5;
+  EXPECT_THROW_WITH(bad.Check(), "pca.oversamples = -5");
+  bad = {};
+  bad.exact_max_dim = 1000000;
+  EXPECT_THROW_WITH(bad.Check(), "pca.exact_max_dim = 1000000");
+}
+
+TEST(Pca, ModelCheckNamesTheField) {
+  PcaModel m;
+  m.n_components = 2;
+  m.dim = 3;
+  m.mean = {0, 0, 0};
+  m.components = {1, 0, 0, 0, 1, 0};
+  m.explained_variance = {2, 1};
+  EXPECT_NO_THROW(m.Check());
+  PcaModel b = m;
+  b.components.pop_back();
+  EXPECT_THROW_WITH(b.Check(), "components_ has 5 values", "n_components * dim = 6");
+  b = m;
+  b.components[4] = std::nanf("");
+  EXPECT_THROW_WITH(b.Check(), "components_[1, 1] is nan");
+  b = m;
+  b.explained_variance[1] = 0;
+  EXPECT_THROW_WITH(b.Check(), "explained_variance_[1] = 0");
+  b.whiten = false;
+  EXPECT_NO_THROW(b.Check());
+  b = m;
+  b.singular_values = {1};
+  EXPECT_THROW_WITH(b.Check(), "singular_values_ has 1 values");
+}
+
+TEST(Pca, SklearnRoundTrip) {
+  PcaModel m;
+  m.n_components = 1;
+  m.dim = 2;
+  m.n_samples = 7;
+  m.mean = {0.5f, 1};
+  m.components = {0.6f, 0.8f};
+  m.explained_variance = {3};
+  m.explained_variance_ratio = {0.75f};
+  m.singular_values = {3};
+  m.noise_variance = 0.25;
+  m.solver = "randomized";
+  const SklearnPca s = m.ToSklearn();
+  EXPECT_EQ(s.n_features, 2);
+  EXPECT_EQ(s.svd_solver, "randomized");
+  EXPECT_TRUE(s.whiten);
+  const PcaModel r = PcaModel::FromSklearn(s);
+  EXPECT_EQ(r.components, m.components);
+  EXPECT_EQ(r.mean, m.mean);
+  EXPECT_EQ(r.explained_variance, m.explained_variance);
+  EXPECT_EQ(r.n_samples, 7);
+  EXPECT_DOUBLE_EQ(r.noise_variance, 0.25);
+  EXPECT_EQ(r.solver, "sklearn-randomized");
+}
+
+TEST(Pca, GaussianStreamIsSeededAndStandard) {
+  GaussianStream a(7), b(7), c(8);
+  double s = 0, s2 = 0;
+  bool differs = false;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    const double v = a.Next();
+    EXPECT_EQ(v, b.Next());
+    differs |= v != c.Next();
+    s += v;
+    s2 += v * v;
+  }
+  EXPECT_TRUE(differs);
+  EXPECT_NEAR(s / n, 0.0, 0.01);
+  EXPECT_NEAR(s2 / n, 1.0, 0.01);
+  EXPECT_NE(DeriveSeed(1, 0), DeriveSeed(1, 1));
+  EXPECT_NE(DeriveSeed(1, 0), DeriveSeed(2, 0));
+}
+
+// n x d data with singular values decaying like 0.8^i over `rank` directions plus small isotropic noise.
+std::vector<float> DecayingData(int64_t n, int64_t d, int64_t rank, uint64_t seed) {
+  GaussianStream g(seed);
+  std::vector<double> u(static_cast<size_t>(n * rank)), v(static_cast<size_t>(rank * d));
+  for (auto& e : u) e = g.Next();
+  for (auto& e : v) e = g.Next() / std::sqrt(static_cast<double>(d));
+  std::vector<float> x(static_cast<size_t>(n * d));
+  for (int64_t i = 0; i < n; ++i) {
+    for (int64_t j = 0; j < d; ++j) {
+      double s = 0.3 + 0.01 * static_cast<double>(j % 7) + 1e-3 * g.Next();
+      double scale = 1.0;
+      for (int64_t r = 0; r < rank; ++r, scale *= 0.8) s += scale * u[i * rank + r] * v[r * d + j];
+      x[i * d + j] = static_cast<float>(s);
+    }
+  }
+  return x;
+}
+
+void ExpectModelsAgree(const PcaModel& ref, const PcaModel& m, int64_t check_components, double ev_rel,
+                       double min_cos) {
+  ASSERT_EQ(ref.n_components, m.n_components);
+  ASSERT_EQ(ref.dim, m.dim);
+  EXPECT_LE(MaxAbsDiff(ref.mean, m.mean), 1e-6);
+  for (int64_t c = 0; c < check_components; ++c) {
+    SCOPED_TRACE(c);
+    EXPECT_NEAR(m.explained_variance[c], ref.explained_variance[c], ev_rel * ref.explained_variance[c]);
+    EXPECT_NEAR(m.singular_values[c], ref.singular_values[c], ev_rel * ref.singular_values[c]);
+    EXPECT_NEAR(m.explained_variance_ratio[c], ref.explained_variance_ratio[c],
+                ev_rel * ref.explained_variance_ratio[c]);
+    const double cos = Dot(ref.components.data() + c * ref.dim, m.components.data() + c * m.dim, m.dim);
+    EXPECT_GT(cos, min_cos) << "positive: same svd_flip sign";
+  }
+}
+
+TEST(Pca, ExactSolversAndRandomizedAgree) {
+  const int64_t n = 300, d = 200, k = 16;
+  const std::vector<float> data = DecayingData(n, d, 40, 3);
+  auto fit = [&](const std::string& solver, int threads, PcaFitReport* rep = nullptr) {
+    std::vector<float> x = data;
+    PcaFitOptions o;
+    o.n_components = k;
+    o.solver = solver;
+    o.threads = threads;
+    return FitPca(x.data(), n, d, o, rep);
+  };
+  const PcaModel cov = fit("exact-covariance", 1);
+  const PcaModel gram = fit("exact-gram", 1);
+  ExpectModelsAgree(cov, gram, k, 1e-5, 1 - 1e-6);
+  EXPECT_NEAR(cov.noise_variance, gram.noise_variance, 1e-6 * cov.noise_variance);
+  PcaFitReport rep;
+  const PcaModel rnd = fit("randomized", 1, &rep);
+  EXPECT_EQ(rep.solver, "randomized");
+  EXPECT_EQ(rep.oversamples, 16);  // auto: max(10, k)
+  EXPECT_EQ(rnd.seed, 42u);
+  ExpectModelsAgree(cov, rnd, k, 1e-4, 0.9999);
+  // Same result at any thread count (fixed partitions; OpenBLAS level-3 splits outputs, not sums).
+  const PcaModel rnd2 = fit("randomized", 2);
+  EXPECT_EQ(rnd.components, rnd2.components);
+  EXPECT_EQ(rnd.explained_variance, rnd2.explained_variance);
+  EXPECT_EQ(rnd.mean, rnd2.mean);
+  const PcaModel gram2 = fit("exact-gram", 2);
+  EXPECT_EQ(gram.components, gram2.components);
+}
+
+TEST(Pca, RandomizedOnLowRankDataFallsBackToHouseholder) {
+  // Rank 6 (+1e-3 noise) with k + p = 26 > rank: the range blocks are ill-conditioned, CholeskyQR2 refuses
+  // them and Householder QR takes over; the result must still be the exact one.
+  const int64_t n = 200, d = 120, k = 4;
+  const std::vector<float> data = DecayingData(n, d, 6, 11);
+  std::vector<float> a = data, b = data;
+  PcaFitOptions o;
+  o.n_components = k;
+  o.solver = "exact";
+  const PcaModel exact = FitPca(a.data(), n, d, o);
+  o.solver = "randomized";
+  o.oversamples = 22;
+  const PcaModel rnd = FitPca(b.data(), n, d, o);
+  ExpectModelsAgree(exact, rnd, k, 1e-5, 1 - 1e-6);
+}
+
+TEST(Pca, TransformPrecisionsAndThreadsAgree) {
+  const int64_t n = 300, d = 200, k = 16;
+  std::vector<float> x = DecayingData(n, d, 40, 5);
+  const std::vector<float> original = x;
+  PcaFitOptions o;
+  o.n_components = k;
+  const PcaModel m = FitPca(x.data(), n, d, o);
+  std::vector<double> x64(original.begin(), original.end());
+  std::vector<float> a(n * k), b(n * k), c(n * k), e(n * k);
+  PcaProjector(m, PcaPrecision::kFloat64, 1).Apply(x64.data(), n, a.data(), true);
+  PcaProjector(m, PcaPrecision::kFloat64, 2).Apply(x64.data(), n, b.data(), true);
+  PcaProjector(m, PcaPrecision::kFloat32, 1).Apply(original.data(), n, c.data(), true);
+  PcaProjector(m, PcaPrecision::kFloat32, 1).Apply(x64.data(), n, e.data(), true);
+  EXPECT_EQ(a, b);
+  EXPECT_LT(MaxAbsDiff(a, c), 1e-5);
+  EXPECT_LT(MaxAbsDiff(a, e), 1e-5);
+  for (int64_t i = 0; i < n; ++i) EXPECT_NEAR(Dot(a.data() + i * k, a.data() + i * k, k), 1.0, 1e-6);
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Parity with the reference (sklearn 1.2 PCA(32, whiten=True, svd_solver="arpack") on vlad/oK/db).
+
+struct Fixture {
+  std::vector<float> db, q;
+  int64_t n_db = 0, n_q = 0, dim = 0;
+  PcaModel sk;
+  std::vector<double> db_proj, db_proj_l2, q_proj_l2;
+};
+
+Fixture LoadFixture(int order) {
+  const auto path = test::SegvladDevDir() / "reference_outputs.h5";
+  const h5::File f = h5::File::OpenRead(path);
+  const std::string g = "pca/o" + std::to_string(order) + "/", v = "vlad/o" + std::to_string(order) + "/";
+  Fixture fx;
+  h5::DatasetInfo info;
+  fx.db = f.ReadFloats(v + "db", &info);
+  fx.n_db = info.dims.at(0);
+  fx.dim = info.dims.at(1);
+  fx.q = f.ReadFloats(v + "q", &info);
+  fx.n_q = info.dims.at(0);
+  fx.sk.mean = f.ReadFloats(g + "mean_");
+  fx.sk.components = f.ReadFloats(g + "components_", &info);
+  fx.sk.n_components = info.dims.at(0);
+  fx.sk.dim = info.dims.at(1);
+  fx.sk.n_samples = fx.n_db;
+  fx.sk.whiten = true;
+  fx.sk.explained_variance = f.ReadFloats(g + "explained_variance_");
+  fx.sk.explained_variance_ratio = f.ReadFloats(g + "explained_variance_ratio_");
+  fx.sk.singular_values = f.ReadFloats(g + "singular_values_");
+  fx.sk.solver = "sklearn-arpack";
+  fx.sk.Check();
+  fx.db_proj = f.ReadDoubles(g + "db_proj");
+  fx.db_proj_l2 = f.ReadDoubles(g + "db_proj_l2");
+  fx.q_proj_l2 = f.ReadDoubles(g + "q_proj_l2");
+  return fx;
+}
+
+class PcaFixture : public ::testing::TestWithParam<int> {};
+
+TEST_P(PcaFixture, TransformMatchesReference) {
+  const Fixture fx = LoadFixture(GetParam());
+  const int64_t k = fx.sk.n_components;
+  ASSERT_EQ(k, 32);
+  ASSERT_EQ(fx.dim, fx.sk.dim);
+  std::vector<float> p64(fx.n_db * k), p32(fx.n_db * k), raw(fx.n_db * k), q64(fx.n_q * k);
+  PcaTransform(fx.sk, fx.db.data(), fx.n_db, p64.data(), PcaPrecision::kFloat64, true);
+  PcaTransform(fx.sk, fx.db.data(), fx.n_db, p32.data(), PcaPrecision::kFloat32, true);
+  PcaTransform(fx.sk, fx.db.data(), fx.n_db, raw.data(), PcaPrecision::kFloat64, false);
+  PcaTransform(fx.sk, fx.q.data(), fx.n_q, q64.data(), PcaPrecision::kFloat64, true);
+  const double d64 = MaxAbsDiff(p64, fx.db_proj_l2), d32 = MaxAbsDiff(p32, fx.db_proj_l2),
+               draw = MaxAbsDiff(raw, fx.db_proj), dq = MaxAbsDiff(q64, fx.q_proj_l2), d3264 = MaxAbsDiff(p32, p64);
+  std::printf("[ pca o%d ] transform max|diff| vs reference: db_proj_l2 f64 %.3g, f32 %.3g; db_proj f64 %.3g; "
+              "q_proj_l2 f64 %.3g; f32 vs f64 %.3g\n",
+              GetParam(), d64, d32, draw, dq, d3264);
+  // The reference transformed float64 VLADs; the file stores their float32 rounding (inputs differ by ~1e-8).
+  EXPECT_LT(d64, 1e-6);
+  EXPECT_LT(dq, 1e-6);
+  EXPECT_LT(draw, 1e-5);
+  EXPECT_LT(d32, 1e-5);
+}
+
+TEST_P(PcaFixture, FitMatchesSklearnArpack) {
+  const Fixture fx = LoadFixture(GetParam());
+  const int64_t k = fx.sk.n_components;
+  // The randomized solver is given 4k oversamples: order 0's spectrum is flat (S_64 / S_32 = 0.81, S_160 / S_32
+  // = 0.56) and the projection is sensitive to component errors far below what |cos| shows.
+  for (const char* solver : {"auto", "randomized"}) {
+    SCOPED_TRACE(solver);
+    std::vector<float> x = fx.db;
+    PcaFitOptions o;
+    o.n_components = k;
+    o.solver = solver;
+    o.oversamples = 4 * k;
+    PcaFitReport rep;
+    const PcaModel m = FitPca(x.data(), fx.n_db, fx.dim, o, &rep);
+    if (std::string(solver) == "auto") {
+      EXPECT_EQ(rep.solver, "exact-gram");
+    }
+    double max_ev_rel = 0, min_cos = 1;
+    for (int64_t c = 0; c < k; ++c) {
+      max_ev_rel = std::max(max_ev_rel, std::abs(m.explained_variance[c] / fx.sk.explained_variance[c] - 1.0));
+      min_cos = std::min(min_cos, Dot(m.components.data() + c * fx.dim, fx.sk.components.data() + c * fx.dim, fx.dim));
+    }
+    std::vector<float> p(fx.n_db * k);
+    PcaTransform(m, fx.db.data(), fx.n_db, p.data(), PcaPrecision::kFloat64, true);
+    const double dproj = MaxAbsDiff(p, fx.db_proj_l2);
+    std::printf("[ pca o%d %s ] fit vs sklearn: max|d mean| %.3g, max rel d ev %.3g, min signed cos %.9f, "
+                "max|d db_proj_l2| %.3g\n",
+                GetParam(), rep.solver.c_str(), MaxAbsDiff(m.mean, fx.sk.mean), max_ev_rel, min_cos, dproj);
+    ExpectModelsAgree(fx.sk, m, k, 1e-4, 0.9999);
+    EXPECT_LT(dproj, 1e-4);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Orders, PcaFixture, ::testing::Values(0, 1, 2, 3),
+                         [](const auto& info) { return "o" + std::to_string(info.param); });
+
+}  // namespace
+}  // namespace vpr

@@ -1,0 +1,1 @@
+vpr_add_test(test_experiment SOURCES config_test.cc pipeline_parity_test.cc DEPS vpr_experiment vpr_test_fixture)

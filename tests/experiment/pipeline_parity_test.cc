@@ -1,0 +1,192 @@
+// End-to-end parity with the original SegVLAD code on the reference fixture (SPEC section 5): the whole
+// pipeline, run by RunPipeline on the original cache files, gives the reference's descriptors (1e-5 without
+// PCA, 1e-4 with the reference PCA parameters), top-50 segment matches (up to swaps between exactly equal
+// distances), top-5 image rankings and Recall@1..5, for orders 0-3 with and without PCA, MaxSeg and the
+// AnyLoc global baseline.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "experiment/pipeline.h"
+#include "io/sklearn_pca.h"
+#include "reference_fixture.h"
+#include "test_support.h"
+
+namespace vpr {
+namespace {
+
+Dataset FixtureDataset() {
+  const auto& fx = test::ReferenceFixture::Get();
+  Dataset ds;
+  ds.name = "synthdev";
+  ds.adapter = "fixture";
+  ds.root = fx.inputs / "synthdev";
+  ds.db_images = fx.db_names;
+  ds.q_images = fx.q_names;
+  ds.gt.positives = fx.positives;
+  ds.gt.junk.assign(fx.positives.size(), {});
+  ds.gt.rule = "utm-radius";
+  ds.gt.radius = 25;
+  ds.image_width = fx.image_w;
+  ds.image_height = fx.image_h;
+  ds.sam_width = fx.sam_w;
+  ds.sam_height = fx.sam_h;
+  ds.caches["dinov2_vitg14"] = {fx.db_masks, fx.q_masks, fx.db_features, fx.q_features, "ift_dino"};
+  return ds;
+}
+
+// The reference's fitted PCA parameters of order o, written as a scikit-learn pickle.
+fs::path ReferencePcaPickle(int order, const fs::path& dir) {
+  const auto& fx = test::ReferenceFixture::Get();
+  const std::string g = "pca/o" + std::to_string(order) + "/";
+  SklearnPca p;
+  p.mean = fx.out.ReadFloats(g + "mean_");
+  p.components = fx.out.ReadFloats(g + "components_");
+  p.explained_variance = fx.out.ReadFloats(g + "explained_variance_");
+  p.explained_variance_ratio = fx.out.ReadFloats(g + "explained_variance_ratio_");
+  p.singular_values = fx.out.ReadFloats(g + "singular_values_");
+  p.n_components = static_cast<int64_t>(p.explained_variance.size());
+  p.n_features = static_cast<int64_t>(p.mean.size());
+  p.n_samples = 533;
+  p.whiten = true;
+  const fs::path path = dir / ("synthdev_r_fitted_pca_model_order" + std::to_string(order) + ".pkl");
+  SaveSklearnPca(path, p);
+  return path;
+}
+
+// Top-50 labels equal to the reference's, except permutations inside runs of exactly equal reference distances.
+void ExpectSameMatches(const SegmentMatches& m, const std::vector<int64_t>& ref_i, const std::vector<float>& ref_d,
+                       double dist_tol, const std::string& what) {
+  const int64_t rows = static_cast<int64_t>(ref_i.size()) / 50;
+  ASSERT_EQ(m.rows, rows) << what;
+  int64_t bad_rows = 0;
+  double worst = 0;
+  for (int64_t r = 0; r < rows; ++r) {
+    bool row_ok = true;
+    for (int j = 0; j < 50;) {
+      int e = j + 1;
+      while (e < 50 && ref_d[r * 50 + e] == ref_d[r * 50 + j]) ++e;
+      std::multiset<int64_t> a, b;
+      for (int t = j; t < e; ++t) {
+        a.insert(ref_i[r * 50 + t]);
+        b.insert(m.labels[r * m.k + t]);
+        worst = std::max(worst, static_cast<double>(std::abs(m.distances[r * m.k + t] - ref_d[r * 50 + t])));
+      }
+      // A tie group cut by the 50 boundary may hold other members of the same tie.
+      if (a != b && e < 50) row_ok = false;
+      j = e;
+    }
+    bad_rows += !row_ok;
+  }
+  EXPECT_EQ(bad_rows, 0) << what << ": query segments whose top-50 differ beyond exact ties";
+  EXPECT_LT(worst, dist_tol) << what << ": max |distance - faiss_D|";
+}
+
+struct Case {
+  int order;
+  bool pca;
+  const char* precision = "float64";  // PCA transform arithmetic
+};
+
+class PipelineParity : public ::testing::TestWithParam<Case> {};
+
+TEST_P(PipelineParity, MatchesTheReference) {
+  const auto [order, use_pca, precision] = GetParam();
+  const auto& fx = test::ReferenceFixture::Get();
+  const fs::path tmp = test::TempDir();
+  PipelineConfig cfg;
+  cfg.vocabulary = fx.vocabulary.string();
+  cfg.regions.order = order;
+  cfg.pca.enabled = use_pca;
+  if (use_pca) {
+    cfg.pca.model = ReferencePcaPickle(order, tmp).string();
+    cfg.pca.precision = precision;
+  }
+  cfg.eval.recall_at = {1, 2, 3, 4, 5};
+  cfg.ranking.top_k = 5;
+  RunOptions opt;
+  opt.threads = 2;
+  const RunOutput out = RunPipeline(FixtureDataset(), cfg, DatasetContext{}, opt);
+  const std::string o = "o" + std::to_string(order);
+  const std::string run = "retrieval/" + o + (use_pca ? "_pca" : "_nopca");
+
+  // Descriptors.
+  const auto ref_db = use_pca ? fx.out.ReadDoubles("pca/" + o + "/db_proj_l2") : std::vector<double>();
+  const auto ref_db32 = use_pca ? std::vector<float>() : fx.out.ReadFloats("vlad/" + o + "/db");
+  const auto ref_q = use_pca ? fx.out.ReadDoubles("pca/" + o + "/q_proj_l2") : std::vector<double>();
+  const auto ref_q32 = use_pca ? std::vector<float>() : fx.out.ReadFloats("vlad/" + o + "/q");
+  ASSERT_EQ(out.db.segments(), 533);
+  ASSERT_EQ(out.q.segments(), 382);
+  double worst = 0;
+  for (size_t i = 0; i < out.db.data.size(); ++i)
+    worst = std::max(worst, std::abs(out.db.data[i] - (use_pca ? ref_db[i] : ref_db32[i])));
+  for (size_t i = 0; i < out.q.data.size(); ++i)
+    worst = std::max(worst, std::abs(out.q.data[i] - (use_pca ? ref_q[i] : ref_q32[i])));
+  EXPECT_LT(worst, use_pca ? 1e-4 : 1e-5) << run << " descriptors";
+
+  // Segment matches, image rankings, recall.
+  ExpectSameMatches(out.matches, fx.out.ReadInt64s(run + "/faiss_I"), fx.out.ReadFloats(run + "/faiss_D"), 1e-5, run);
+  const auto ref_top5 = fx.out.ReadInt64s(run + "/borda_top5");
+  for (size_t q = 0; q < fx.q_names.size(); ++q) {
+    std::vector<int64_t> ref;
+    for (int j = 0; j < 5; ++j)
+      if (ref_top5[q * 5 + j] >= 0) ref.push_back(ref_top5[q * 5 + j]);
+    EXPECT_EQ(out.ranking.images[q], ref) << run << " query " << q;
+  }
+  const auto ref_recall = fx.out.ReadDoubles(run + "/borda_recall");
+  for (int k = 0; k < 5; ++k) EXPECT_DOUBLE_EQ(out.recall.recall[k], ref_recall[k]) << run << " R@" << k + 1;
+  EXPECT_EQ(out.result["recall_denominator"], 29);
+  EXPECT_EQ(out.result["config"], cfg.CanonicalString());
+}
+
+INSTANTIATE_TEST_SUITE_P(Fixture, PipelineParity,
+                         ::testing::Values(Case{0, false}, Case{1, false}, Case{2, false}, Case{3, false},
+                                           Case{0, true}, Case{1, true}, Case{2, true}, Case{3, true},
+                                           Case{0, true, "float32"}, Case{1, true, "float32"},
+                                           Case{2, true, "float32"}, Case{3, true, "float32"}),
+                         [](const auto& info) {
+                           return "o" + std::to_string(info.param.order) +
+                                  (info.param.pca ? std::string("_pca_") + info.param.precision : "_nopca");
+                         });
+
+TEST(PipelineParity, MaxSegRanking) {
+  const auto& fx = test::ReferenceFixture::Get();
+  PipelineConfig cfg;
+  cfg.vocabulary = fx.vocabulary.string();
+  cfg.regions.order = 1;
+  cfg.pca.enabled = false;
+  cfg.ranking.method = "maxseg";
+  cfg.ranking.top_k = 5;
+  cfg.eval.recall_at = {1, 2, 3, 4, 5};
+  const RunOutput out = RunPipeline(FixtureDataset(), cfg, DatasetContext{}, RunOptions{});
+  const auto ref = fx.out.ReadDoubles("retrieval/o1_nopca/maxseg_recall");
+  for (int k = 0; k < 5; ++k) EXPECT_DOUBLE_EQ(out.recall.recall[k], ref[k]) << "MaxSeg R@" << k + 1;
+}
+
+TEST(PipelineParity, GlobalAnyLocBaseline) {
+  const auto& fx = test::ReferenceFixture::Get();
+  PipelineConfig cfg;
+  cfg.vocabulary = fx.vocabulary.string();
+  cfg.regions.source = "global";
+  cfg.regions.order = 0;
+  cfg.pca.enabled = false;
+  cfg.ranking.top_k = 5;
+  cfg.eval.recall_at = {1, 2, 3, 4, 5};
+  const RunOutput out = RunPipeline(FixtureDataset(), cfg, DatasetContext{}, RunOptions{});
+  ASSERT_EQ(out.db.segments(), 40);
+  const auto ref_db = fx.out.ReadFloats("retrieval/global_anyloc/db_vlad_l2");
+  double worst = 0;
+  for (size_t i = 0; i < out.db.data.size(); ++i) worst = std::max(worst, double(std::abs(out.db.data[i] - ref_db[i])));
+  EXPECT_LT(worst, 1e-5);
+  const auto ref_top5 = fx.out.ReadInt64s("retrieval/global_anyloc/top5");
+  for (size_t q = 0; q < fx.q_names.size(); ++q)
+    EXPECT_EQ(out.ranking.images[q], std::vector<int64_t>(ref_top5.begin() + 5 * q, ref_top5.begin() + 5 * q + 5))
+        << "query " << q;
+  const auto ref = fx.out.ReadDoubles("retrieval/global_anyloc/recall");
+  for (int k = 0; k < 5; ++k) EXPECT_DOUBLE_EQ(out.recall.recall[k], ref[k]) << "AnyLoc R@" << k + 1;
+}
+
+}  // namespace
+}  // namespace vpr

@@ -1,0 +1,37 @@
+// Helpers shared by the tests: where the test data lives, per-test temporary folders.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "util/fs.h"
+
+namespace vpr::test {
+
+// tests/data of this checkout (VPRBENCH_TEST_DATA overrides).
+fs::path DataDir();
+// ../shared beside the checkout (VPRBENCH_SHARED overrides); may not exist.
+fs::path SharedDir();
+// A fresh empty folder under the system temp dir, unique to the running test.
+fs::path TempDir();
+
+// The parity fixture copied from ../shared/fixtures/segvlad-reference/dev.
+fs::path SegvladDevDir();
+
+}  // namespace vpr::test
+
+// Expects `stmt` to throw an exception whose what() contains every one of the given substrings.
+#define EXPECT_THROW_WITH(stmt, ...)                                                          \
+  do {                                                                                        \
+    bool _thrown = false;                                                                     \
+    try {                                                                                     \
+      stmt;                                                                                   \
+    } catch (const std::exception& _e) {                                                      \
+      _thrown = true;                                                                         \
+      const std::string _what = _e.what();                                                    \
+      for (const char* _s : {__VA_ARGS__})                                                    \
+        EXPECT_NE(_what.find(_s), std::string::npos) << "message '" << _what << "' lacks '" << _s << "'"; \
+    }                                                                                         \
+    EXPECT_TRUE(_thrown) << "expected an exception from: " #stmt;                              \
+  } while (0)

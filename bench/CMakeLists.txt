@@ -7,3 +7,7 @@ target_link_libraries(bench_search PRIVATE vpr_search CLI11::CLI11)
 # (b) PCA fit at the paper's scale on synthetic data with a known spectrum (randomized vs exact solver).
 add_executable(bench_pca_fit pca_fit_bench.cc)
 target_link_libraries(bench_pca_fit PRIVATE vpr_aggregate CLI11::CLI11)
+
+# (b) per-image SuperSegment VLAD + PCA on the Pitts30K-shaped synthetic preset vs the sgemm lower bound.
+add_executable(bench_aggregate aggregate_bench.cc)
+target_link_libraries(bench_aggregate PRIVATE vpr_experiment vpr_synth CLI11::CLI11)

@@ -70,12 +70,13 @@ const AdapterInfo& FindAdapter(const std::string& name, std::string_view dataset
 // Shared steps of several adapters.
 // Throws when an image list the adapter needs is empty, naming the descriptor key.
 void RequireImages(const Dataset& ds, const AdapterContext& c, bool db, bool q);
-// Query i <-> database i after natural sort; `check_stems` makes pairs with different stems an error
-// (otherwise a warning and a note in the ground truth).
 // Replaces `images` by `keys` (already in their final order). When the descriptor listed images too and
 // the two sets differ, warns with the counts and the first difference (`datasets check` details it).
 void AdoptImages(std::vector<std::string>& images, std::vector<std::string> keys, const std::string& what);
+// Query i <-> database i after natural sort; `check_stems` makes pairs with different stems an error
+// (otherwise a warning and a note in the ground truth).
 void IndexPairs(const AdapterContext& c, bool check_stems, Dataset& ds);
+// Positives within `radius` (RadiusNeighbors), no junk, with the rule's name, unit and source recorded.
 GroundTruth RadiusGroundTruth(const Points& db, const Points& q, double radius, std::string rule,
                               std::string unit, std::string source, std::string_view what);
 

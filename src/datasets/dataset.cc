@@ -208,15 +208,18 @@ YAML::Node Resolve(const YAML::Node& node, const DatasetContext& ctx, const fs::
 }
 
 // "${data_root}" in any string value becomes the data root.
-void ExpandVariables(YAML::Node n, const fs::path& data_root) {
+void ExpandVariables(YAML::Node n, const fs::path& data_root, const std::string& key = "") {
   if (n.IsMap()) {
-    for (auto kv : n) ExpandVariables(kv.second, data_root);
+    for (auto kv : n) ExpandVariables(kv.second, data_root, kv.first.as<std::string>());
   } else if (n.IsSequence()) {
-    for (auto e : n) ExpandVariables(e, data_root);
+    for (auto e : n) ExpandVariables(e, data_root, key);
   } else if (n.IsScalar()) {
     std::string s = n.Scalar();
     const std::string tag = "${data_root}";
     if (s.find(tag) == std::string::npos) return;
+    if (data_root.empty())
+      ThrowConfig("dataset descriptor: `{}: {}` uses ${{data_root}} but no data root is set (use --data-root or "
+                  "$VPRBENCH_DATA)", key, s);
     for (size_t p = s.find(tag); p != std::string::npos; p = s.find(tag)) s.replace(p, tag.size(), data_root.string());
     n = s;
   }

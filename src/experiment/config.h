@@ -28,7 +28,7 @@ struct PcaConfig {
   uint64_t seed = 42;                // sampling of database segments (and the randomized solver)
   int64_t max_samples = 50000;       // SPEC 1.4: per-image ratio min(1, max_samples / database segments)
   std::string solver = "auto";       // auto | exact | randomized
-  std::string precision = "float32"; // float32 (fast) | float64 (the reference's arithmetic)
+  std::string precision = "float64"; // float64 (the reference's arithmetic, exact parity) | float32 (about 2x faster)
   void Check() const;
 };
 
@@ -56,7 +56,7 @@ struct PipelineConfig {
 
   void Check() const;
   // e.g. "dinov2_vitg14|vocab=domain|regions=sam|order=3|small=code|agg=vlad-hard|
-  //       pca=1024w:fit:s42:m50000:auto:f32|index=flat:k200|rank=simw:global:50:numpy|top=10|recall=auto"
+  //       pca=1024w:fit:s42:m50000:auto:f64|index=flat:k200|rank=simw:global:50:numpy|top=10|recall=auto:1,5,10"
   std::string CanonicalString() const;
   static PipelineConfig FromCanonicalString(const std::string& s);
   // The prefix of the canonical string that determines the descriptors (cache keys of artefacts).

@@ -44,8 +44,8 @@ RegionSet ImageDescriber::Regions(const ImageMasks& masks, ImageDescription* kee
   return regions;
 }
 
-ImageDescription ImageDescriber::Describe(const ImageMasks& masks, const FeatureGrid& features,
-                                          bool keep_intermediates, bool keep_vlad) const {
+ImageDescription ImageDescriber::DescribeVlad(const ImageMasks& masks, const FeatureGrid& features,
+                                              bool keep_intermediates) const {
   ImageDescription out;
   out.dim = out_dim();
   if (config_.regions.source == "sam" && masks.count() == 0) return out;  // no segments
@@ -54,20 +54,50 @@ ImageDescription ImageDescriber::Describe(const ImageMasks& masks, const Feature
     ThrowInput("image '{}': the feature grid is {}x{} but the masks map onto a {}x{} grid", features.image, features.h,
                features.w, grid_->grid_h(), grid_->grid_w());
   const AssignedFeatures a = AssignFeatures(features, *vocab_);
-  const int S = regions.rows();
-  std::vector<double> vlad = HardVlad(a, regions);
-  out.num_segments = S;
-  out.descriptors.resize(static_cast<size_t>(S) * out.dim);
-  if (projector_) {
-    projector_->Apply(vlad.data(), S, out.descriptors.data(), /*l2_normalize=*/true);
-  } else {
-    for (size_t i = 0; i < vlad.size(); ++i) out.descriptors[i] = static_cast<float>(vlad[i]);
-  }
+  out.num_segments = regions.rows();
+  out.vlad = HardVlad(a, regions);
   if (keep_intermediates) {
     out.regions = std::move(regions);
     out.labels = a.labels;
   }
-  if (keep_vlad || keep_intermediates) out.vlad = std::move(vlad);
+  return out;
+}
+
+void ImageDescriber::Project(const std::vector<ImageDescription*>& images, bool keep_vlad) const {
+  const int V = vlad_dim();
+  int64_t rows = 0;
+  for (const ImageDescription* d : images) rows += d->num_segments;
+  for (ImageDescription* d : images) d->descriptors.resize(static_cast<size_t>(d->num_segments) * out_dim());
+  if (rows > 0 && projector_) {
+    // The float64 VLADs are gathered into one batch (each image's copy is freed as it is gathered); the
+    // projector centres in float64 and, for the float32 transform, rounds x - mean once to float32.
+    std::vector<double> x(static_cast<size_t>(rows) * V);
+    int64_t r = 0;
+    for (ImageDescription* d : images) {
+      std::copy(d->vlad.begin(), d->vlad.end(), x.data() + r * V);
+      r += d->num_segments;
+      if (!keep_vlad) d->vlad = std::vector<double>();
+    }
+    std::vector<float> y(static_cast<size_t>(rows) * out_dim());
+    projector_->Apply(x.data(), rows, y.data(), /*l2_normalize=*/true);
+    r = 0;
+    for (ImageDescription* d : images) {
+      std::copy_n(y.data() + r * out_dim(), d->descriptors.size(), d->descriptors.data());
+      r += d->num_segments;
+    }
+  } else if (!projector_) {
+    // No PCA: the float64 VLAD cast to float32 is what the reference's faiss index receives.
+    for (ImageDescription* d : images) {
+      for (size_t i = 0; i < d->vlad.size(); ++i) d->descriptors[i] = static_cast<float>(d->vlad[i]);
+      if (!keep_vlad) d->vlad = std::vector<double>();
+    }
+  }
+}
+
+ImageDescription ImageDescriber::Describe(const ImageMasks& masks, const FeatureGrid& features,
+                                          bool keep_intermediates, bool keep_vlad) const {
+  ImageDescription out = DescribeVlad(masks, features, keep_intermediates);
+  Project({&out}, keep_vlad || keep_intermediates);
   return out;
 }
 

@@ -41,6 +41,12 @@ class ImageDescriber {
   // `context` names the image in error messages (split, file). keep_vlad keeps the pre-PCA descriptors.
   ImageDescription Describe(const ImageMasks& masks, const FeatureGrid& features, bool keep_intermediates,
                             bool keep_vlad = false) const;
+  // Steps 1-6 only: fills `vlad` (and the intermediates when asked), not `descriptors`.
+  ImageDescription DescribeVlad(const ImageMasks& masks, const FeatureGrid& features, bool keep_intermediates) const;
+  // Step 7 for several images at once: one PCA product over all their rows (GEMMs of a few hundred rows run
+  // near the machine's sgemm rate, one image's ~90 rows do not). Fills `descriptors`, frees `vlad` unless
+  // keep_vlad. Results do not depend on how images are grouped beyond the fixed group size the caller uses.
+  void Project(const std::vector<ImageDescription*>& images, bool keep_vlad = false) const;
   // SuperSegments only (no features needed).
   RegionSet Regions(const ImageMasks& masks, ImageDescription* keep = nullptr) const;
 

@@ -8,6 +8,7 @@
 
 #include "aggregate/pca.h"
 #include "aggregate/vocabulary.h"
+#include "eval/revisitop.h"
 #include "experiment/describe.h"
 #include "io/caches.h"
 #include "io/sklearn_pca.h"
@@ -70,9 +71,10 @@ struct SplitInput {
   const FeatureCache* features;
 };
 
-// Reads and describes image i of a split; errors get the dataset, split and image index prepended.
+// Reads image i of a split and computes its SuperSegment VLADs (steps 1-6); errors get the dataset, split and
+// image index prepended.
 ImageDescription DescribeOne(const SplitInput& in, size_t i, const Dataset& ds, const ImageDescriber& d,
-                             const Vocabulary& vocab, bool global, bool keep_vlad) {
+                             const Vocabulary& vocab, bool global) {
   const std::string& name = (*in.names)[i];
   try {
     ImageMasks masks;
@@ -87,11 +89,15 @@ ImageDescription DescribeOne(const SplitInput& in, size_t i, const Dataset& ds, 
       }
     }
     const FeatureGrid f = in.features->Read(name, d.grid().grid_h(), d.grid().grid_w(), vocab.dim);
-    return d.Describe(masks, f, false, keep_vlad);
+    return d.DescribeVlad(masks, f, false);
   } catch (const InputError& e) {
     ThrowInput("dataset '{}', {} image {} ('{}'): {}", ds.name, in.split, i, name, e.what());
   }
 }
+
+// Images are described in fixed groups of kGroup consecutive images: one task per group on the thread pool,
+// one PCA product per group. The grouping never depends on the thread count.
+constexpr size_t kGroup = 4;
 
 SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const ImageDescriber& d,
                                const Vocabulary& vocab, const PipelineConfig& cfg, const fs::path& dir,
@@ -105,22 +111,35 @@ SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const Im
   std::optional<DescriptorPartWriter> writer;
   if (!dir.empty()) writer.emplace(dir, prefix, out.dim, done, part_bytes);
   Progress progress(fmt::format("{} descriptors", in.split), static_cast<size_t>(n - done));
-  const size_t window = static_cast<size_t>(2 * threads);
-  std::vector<ImageDescription> slots(window);
+  const size_t groups = (static_cast<size_t>(n - done) + kGroup - 1) / kGroup;
+  const size_t window = static_cast<size_t>(threads) + 1;
+  std::vector<std::vector<ImageDescription>> slots(window);
   const bool global = cfg.regions.source == "global";
   OrderedParallel(
-      static_cast<size_t>(n - done), threads, window,
-      [&](size_t i, int) { slots[i % window] = DescribeOne(in, static_cast<size_t>(done) + i, ds, d, vocab, global, false); },
-      [&](size_t i) {
-        ImageDescription& r = slots[i % window];
-        if (r.num_segments == 0 && !global)
-          LogWarn("dataset '{}': {} image '{}' has zero masks in '{}': it yields no segments{}", ds.name, in.split,
-                  (*in.names)[done + i], in.masks->path().string(),
-                  in.split == "query" ? " and counts as a miss" : " and cannot be retrieved");
-        out.Append(r.descriptors.data(), r.num_segments);
-        if (writer) writer->Add(r.descriptors.data(), r.num_segments);
-        r = ImageDescription();
-        progress.Tick();
+      groups, threads, window,
+      [&](size_t g, int) {
+        auto& slot = slots[g % window];
+        slot.clear();
+        const size_t first = static_cast<size_t>(done) + g * kGroup, last = std::min(first + kGroup, static_cast<size_t>(n));
+        for (size_t i = first; i < last; ++i) slot.push_back(DescribeOne(in, i, ds, d, vocab, global));
+        std::vector<ImageDescription*> ptrs;
+        for (auto& r : slot) ptrs.push_back(&r);
+        d.Project(ptrs);
+      },
+      [&](size_t g) {
+        auto& slot = slots[g % window];
+        for (size_t j = 0; j < slot.size(); ++j) {
+          ImageDescription& r = slot[j];
+          const size_t i = static_cast<size_t>(done) + g * kGroup + j;
+          if (r.num_segments == 0 && !global)
+            LogWarn("dataset '{}': {} image '{}' has zero masks in '{}': it yields no segments{}", ds.name, in.split,
+                    (*in.names)[i], in.masks->path().string(),
+                    in.split == "query" ? " and counts as a miss" : " and cannot be retrieved");
+          out.Append(r.descriptors.data(), r.num_segments);
+          if (writer) writer->Add(r.descriptors.data(), r.num_segments);
+          progress.Tick();
+        }
+        slot.clear();
       });
   if (writer) writer->Flush();
   progress.Finish();
@@ -155,7 +174,7 @@ std::vector<float> SamplePcaTraining(const SplitInput& in, const Dataset& ds, co
       [&](size_t i, int) {
         slots[i % window].clear();
         if (stop) return;
-        ImageDescription r = DescribeOne(in, i, ds, vlad_only, vocab, cfg.regions.source == "global", false);
+        const ImageDescription r = DescribeOne(in, i, ds, vlad_only, vocab, cfg.regions.source == "global");
         const int S = r.num_segments;
         const auto take = static_cast<int64_t>(static_cast<double>(S) * ratio);  // Python int() truncation
         std::vector<int> rows(S);
@@ -166,8 +185,9 @@ std::vector<float> SamplePcaTraining(const SplitInput& in, const Dataset& ds, co
         }
         auto& slot = slots[i % window];
         slot.resize(static_cast<size_t>(take) * dim);
+        // float32, as the reference fits on gd.to(torch.float32)
         for (int64_t j = 0; j < take; ++j)
-          std::copy_n(r.descriptors.data() + static_cast<size_t>(rows[j]) * dim, dim, slot.data() + j * dim);
+          std::copy_n(r.vlad.data() + static_cast<size_t>(rows[j]) * dim, dim, slot.data() + j * dim);
       },
       [&](size_t i) {
         progress.Tick();
@@ -340,13 +360,37 @@ RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const Datase
   t0 = Clock::now();
   RankingOptions ro = cfg.ranking;
   ro.top_k = EffectiveTopK(cfg);
+  // Protocols with junk (ROxford/RParis) and mAP need the whole ranking of the retrieved images.
+  const bool revisitop = ds.evaluation == "revisitop" && !ds.gt.labels.empty();
+  if (ds.gt.has_junk() || revisitop) ro.top_k = static_cast<int>(std::max<size_t>(ro.top_k, ds.db_images.size()));
   out.ranking = RankImages(out.matches, out.q.offsets, out.db.ImageOfSegment(), ro);
   times["rank"] = Seconds(t0);
   RecallOptions rec;
   rec.ks = cfg.eval.recall_at;
   rec.queries_without_positives =
       cfg.eval.queries_without_positives == "auto" ? ds.queries_without_positives : cfg.eval.queries_without_positives;
-  out.recall = ComputeRecall(out.ranking.images, ds.gt.positives, rec);
+  // R@K with junk removed from the ranking (docs/adding-a-dataset.md): junk images are neither hits nor misses.
+  std::vector<std::vector<int64_t>> ranked = out.ranking.images;
+  if (ds.gt.has_junk())
+    for (size_t q = 0; q < ranked.size(); ++q) {
+      const auto& junk = ds.gt.junk[q];
+      std::erase_if(ranked[q], [&](int64_t i) { return std::find(junk.begin(), junk.end(), i) != junk.end(); });
+    }
+  out.recall = ComputeRecall(ranked, ds.gt.positives, rec);
+  nlohmann::ordered_json revisitop_json = nullptr;
+  if (revisitop) {
+    revisitop_json = nlohmann::ordered_json::object();
+    for (const auto protocol : {revisitop::Protocol::kEasy, revisitop::Protocol::kMedium, revisitop::Protocol::kHard}) {
+      const revisitop::ProtocolResult pr =
+          revisitop::Evaluate(out.ranking.images, ds.gt.labels, protocol, {1, 5, 10}, cfg.eval.recall_at);
+      nlohmann::ordered_json pj;
+      pj["map"] = pr.map.map;
+      for (size_t i = 0; i < pr.map.kappas.size(); ++i) pj["mp@" + std::to_string(pr.map.kappas[i])] = pr.map.mp[i];
+      for (size_t i = 0; i < pr.ks.size(); ++i) pj["recall@" + std::to_string(pr.ks[i])] = pr.recall[i];
+      pj["queries_evaluated"] = pr.map.num_evaluated;
+      revisitop_json[revisitop::ProtocolName(protocol)] = pj;
+    }
+  }
   times["total"] = Seconds(t_total);
 
   // ---- result ----
@@ -380,6 +424,11 @@ RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const Datase
   nlohmann::ordered_json recall = nlohmann::ordered_json::object();
   for (size_t i = 0; i < out.recall.ks.size(); ++i) recall[std::to_string(out.recall.ks[i])] = out.recall.recall[i];
   j["recall"] = recall;
+  if (!revisitop_json.is_null()) {
+    j["revisitop"] = revisitop_json;
+    j["map"] = {{"easy", revisitop_json["easy"]["map"]}, {"medium", revisitop_json["medium"]["map"]},
+                {"hard", revisitop_json["hard"]["map"]}};
+  }
   j["recall_denominator"] = out.recall.denominator;
   j["queries_without_positives"] = rec.queries_without_positives;
   j["num_queries"] = out.recall.num_queries;

@@ -13,6 +13,7 @@
 #include <limits>
 #include <optional>
 #include <set>
+#include <type_traits>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -294,6 +295,21 @@ std::vector<Out> ConvertNumeric(const NdArray& a, std::string_view what) {
   if (NumClass(t) == Num::kNone)
     ThrowInput("{}: dtype '{}' cannot be converted to numbers (supported: f2 f4 f8 i1-i8 u1-u8 b1)", what, a.dtype);
   const char* base = a.data.data();
+  const bool c_order = !a.fortran_order || a.shape.size() < 2;
+  if (c_order && t.byteorder != '>' && t.kind == 'f' && (t.itemsize == 4 || t.itemsize == 8)) {
+    // Fast path for the common case (PCA components, descriptors): a typed loop, no per-element dispatch.
+    out.resize(static_cast<size_t>(a.size()));
+    if (t.itemsize == 4) {
+      if constexpr (std::is_same_v<Out, float>) {
+        if (!out.empty()) std::memcpy(out.data(), base, out.size() * 4);
+      } else {
+        for (size_t i = 0; i < out.size(); ++i) out[i] = static_cast<Out>(LoadScalar<float>(base + 4 * i, false));
+      }
+    } else {
+      for (size_t i = 0; i < out.size(); ++i) out[i] = static_cast<Out>(LoadScalar<double>(base + 8 * i, false));
+    }
+    return out;
+  }
   ForEachCOrder(a, [&](int64_t i) { out.push_back(static_cast<Out>(ElementDouble(base + i * t.itemsize, t))); });
   return out;
 }
@@ -545,17 +561,21 @@ class Unpickler {
     v.object.args.reset();
     v.object.state.reset();
   }
+  // The children that can hold further values (leaves cannot be part of a cycle).
   static void Children(const Value& v, std::vector<const Value*>& out) {
-    for (const ValuePtr& x : v.items) out.push_back(x.get());
+    auto add = [&out](const ValuePtr& x) {
+      if (x && HasChildren(x->kind)) out.push_back(x.get());
+    };
+    for (const ValuePtr& x : v.items) add(x);
     for (const auto& [k, x] : v.dict) {
-      out.push_back(k.get());
-      out.push_back(x.get());
+      add(k);
+      add(x);
     }
-    for (const ValuePtr& x : v.array.objects) out.push_back(x.get());
-    out.push_back(v.object.args.get());
-    out.push_back(v.object.state.get());
+    for (const ValuePtr& x : v.array.objects) add(x);
+    add(v.object.args);
+    add(v.object.state);
   }
-  // Iterative depth-first search; `done` collects every value reachable from `root`.
+  // Iterative depth-first search; `done` collects every container reachable from `root`.
   static bool HasCycle(const Value* root, std::unordered_set<const Value*>& done) {
     struct Frame {
       const Value* v;
@@ -1446,7 +1466,7 @@ NdArray FromValues(std::string dtype, std::vector<int64_t> shape, const std::vec
   a.shape = std::move(shape);
   if (CheckedProduct(a.shape, "array") != static_cast<int64_t>(v.size()))
     Throw("array of shape {} cannot hold {} values", a.shape, v.size());
-  a.data.assign(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+  if (!v.empty()) a.data.assign(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
   return a;
 }
 }  // namespace
@@ -1475,7 +1495,7 @@ NdArray NdArray::FromStrings(std::vector<int64_t> shape, const std::vector<std::
   out.shape = std::move(shape);
   if (CheckedProduct(out.shape, "array") != static_cast<int64_t>(v.size()))
     Throw("array of shape {} cannot hold {} strings", out.shape, v.size());
-  out.data.assign(reinterpret_cast<const char*>(units.data()), units.size() * 4);
+  if (!units.empty()) out.data.assign(reinterpret_cast<const char*>(units.data()), units.size() * 4);
   return out;
 }
 NdArray NdArray::FromObjects(std::vector<int64_t> shape, std::vector<ValuePtr> v) {

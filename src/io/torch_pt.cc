@@ -221,7 +221,7 @@ void SaveTorchTensor(const fs::path& path, const std::vector<int64_t>& shape, co
   const std::string pkl = w.Finish();
 
   std::string raw(data.size() * sizeof(float), '\0');
-  std::memcpy(raw.data(), data.data(), raw.size());  // little-endian host, as torch writes
+  if (!raw.empty()) std::memcpy(raw.data(), data.data(), raw.size());  // little-endian host, as torch writes
   zip::Writer zw(zip::Style::kTorch);
   zw.Add(archive_name + "/data.pkl", pkl);
   zw.Add(archive_name + "/data/0", raw);

@@ -63,7 +63,13 @@ void SynthOptions::Check() const {
   if (shared_objects < 1 || shared_facades < 1 || ground_tiles < 1)
     ThrowConfig("synth options shared_objects = {}, shared_facades = {}, ground_tiles = {} must all be >= 1",
                 shared_objects, shared_facades, ground_tiles);
+  if (places_per_theme < 1) ThrowConfig("synth option places_per_theme = {} must be >= 1", places_per_theme);
+  if (!(shared_object_scale > 0 && shared_object_scale <= 10 && unique_object_scale > 0 && unique_object_scale <= 10))
+    ThrowConfig("synth options shared_object_scale = {}, unique_object_scale = {} must be in (0, 10]",
+                shared_object_scale, unique_object_scale);
   if (!(proto_spread >= 0 && proto_spread <= 10)) ThrowConfig("synth option proto_spread = {} must be in [0, 10]", proto_spread);
+  if (!(instance_spread >= 0 && instance_spread <= 10))
+    ThrowConfig("synth option instance_spread = {} must be in [0, 10]", instance_spread);
   if (!(sigma_image >= 0 && sigma_image <= 10)) ThrowConfig("synth option sigma_image = {} must be in [0, 10]", sigma_image);
   if (!(sigma_patch >= 0 && sigma_patch <= 10)) ThrowConfig("synth option sigma_patch = {} must be in [0, 10]", sigma_patch);
   if (!(transients_per_view >= 0 && transients_per_view <= 1000))

@@ -36,14 +36,21 @@ struct SynthOptions {
 
   // World and features.
   int classes = 24;            // class directions prototypes are drawn around
+  int unique_classes = 0;      // unique facades / objects use only the last this-many classes (0 = any)
   int shared_objects = 12, shared_facades = 4, ground_tiles = 2;  // prototypes shared by all places
   double p_shared_object = 0.8, p_shared_facade = 0.8;
+  // Places per theme: twin places draw their common content from the same half of the shared facades and
+  // objects and use the same ground tile (1 = every place draws from all shared prototypes).
+  int places_per_theme = 2;
+  double shared_object_scale = 1.2, unique_object_scale = 0.6;  // object sizes relative to the base range
   double proto_spread = 0.6;   // |prototype - class direction| before normalisation
+  double instance_spread = 0.0;  // norm of each object's / building's fixed offset from its prototype
   double sigma_image = 0.25;   // norm of the per-image photometric shift
   double sigma_patch = 0.4;    // expected norm of the per-patch noise
   // Transient objects (with shared prototypes) seen by one view only: what changes between visits. Mean
   // number per view.
   double transients_per_view = 0;
+  double transient_scale = 2.0;  // their size relative to the base object size range
   double window_stride = 0.9;  // database window spacing / W
   double query_shift_min = 0.2, query_shift_max = 0.7;  // query offset from a database window / W
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <unordered_map>
 
 #include "io/caches.h"
 #include "io/torch_pt.h"
@@ -27,26 +28,42 @@ constexpr int kMaxRedraws = 50;
 
 uint64_t SplitId(const View& v) { return v.split == 'r' ? 0 : 1; }
 
-// Per-image photometric shift g (|g| = sigma_image), its own stream.
-std::vector<double> ImageShift(const World& world, const View& view) {
-  std::vector<double> g(world.dim);
+// Noise-free feature of every entity a view shows: its prototype, plus (objects and buildings) a fixed
+// instance offset, so that two instances of a shared prototype are similar but not identical, plus the view's
+// photometric shift g (|g| = sigma_image). Every part has its own stream.
+std::unordered_map<int, std::vector<double>> ViewMeans(const World& world, const View& view, const std::vector<int>& ents) {
+  const int D = world.dim;
+  std::vector<double> g(D), u(D);
   Rng r(world.opts.seed, "shift", SplitId(view), static_cast<uint64_t>(view.serial));
-  r.UnitVector(world.dim, g.data());
-  for (double& x : g) x *= world.opts.sigma_image;
-  return g;
+  r.UnitVector(D, g.data());
+  std::unordered_map<int, std::vector<double>> means;
+  for (int e : ents) {
+    auto [it, added] = means.try_emplace(e);
+    if (!added) continue;
+    const Entity& ent = world.entities[e];
+    const double* proto = world.proto(ent.proto);
+    std::vector<double>& m = it->second;
+    m.resize(D);
+    const bool instance = world.opts.instance_spread > 0 &&
+                          (ent.kind == EntityKind::kObject || ent.kind == EntityKind::kBuilding);
+    if (instance) Rng(world.opts.seed, "instance", static_cast<uint64_t>(e)).UnitVector(D, u.data());
+    for (int d = 0; d < D; ++d)
+      m[d] = proto[d] + (instance ? world.opts.instance_spread * u[d] : 0.0) + world.opts.sigma_image * g[d];
+  }
+  return means;
 }
 
-// One patch feature; every (view, patch, attempt) has its own stream, so a patch can be regenerated alone.
-void PatchFeature(const World& world, const View& view, int entity, const std::vector<double>& g, size_t patch,
-                  int attempt, double* tmp, float* out) {
+// One patch feature = normalize(mean + noise); every (view, patch, attempt) has its own stream, so a patch can
+// be regenerated alone.
+void PatchFeature(const World& world, const View& view, const std::vector<double>& mean, size_t patch, int attempt,
+                  double* tmp, float* out) {
   const int D = world.dim;
   Rng r(world.opts.seed, "patch", SplitId(view), static_cast<uint64_t>(view.serial),
         static_cast<uint64_t>(patch) * 64 + static_cast<uint64_t>(attempt));
-  const double* proto = world.proto(world.entities[entity].proto);
   const double sd = world.opts.sigma_patch / std::sqrt(static_cast<double>(D));  // E|noise| ~ sigma_patch
   double n2 = 0;
   for (int d = 0; d < D; ++d) {
-    tmp[d] = proto[d] + g[d] + sd * r.Normal();
+    tmp[d] = mean[d] + sd * r.Normal();
     n2 += tmp[d] * tmp[d];
   }
   const double inv = 1.0 / std::max(std::sqrt(n2), 1e-12);
@@ -106,10 +123,10 @@ std::vector<float> ViewFeatures(const World& world, const View& view, const floa
   const int D = world.dim;
   const size_t N = static_cast<size_t>(o.GridH()) * o.GridW();
   const std::vector<int> ents = PatchEntities(world, view);
-  const std::vector<double> g = ImageShift(world, view);
+  const auto means = ViewMeans(world, view, ents);
   std::vector<double> tmp(D);
   std::vector<float> f(N * D);
-  for (size_t p = 0; p < N; ++p) PatchFeature(world, view, ents[p], g, p, 0, tmp.data(), f.data() + p * D);
+  for (size_t p = 0; p < N; ++p) PatchFeature(world, view, means.at(ents[p]), p, 0, tmp.data(), f.data() + p * D);
   if (centres && o.label_margin > 0) {
     std::vector<float> margin;
     CosineAssign(f.data(), N, D, centres, o.clusters, 1, &margin);
@@ -117,7 +134,7 @@ std::vector<float> ViewFeatures(const World& world, const View& view, const floa
       if (margin[p] >= o.label_margin) continue;
       if (redrawn) ++*redrawn;
       for (int attempt = 1; attempt <= kMaxRedraws && margin[p] < o.label_margin; ++attempt) {
-        PatchFeature(world, view, ents[p], g, p, attempt, tmp.data(), f.data() + p * D);
+        PatchFeature(world, view, means.at(ents[p]), p, attempt, tmp.data(), f.data() + p * D);
         std::vector<float> m1;
         CosineAssign(f.data() + p * D, 1, D, centres, o.clusters, 1, &m1);
         margin[p] = m1[0];
@@ -131,6 +148,11 @@ std::vector<float> ViewFeatures(const World& world, const View& view, const floa
 SynthSummary WriteSynthDataset(const SynthOptions& opts, const fs::path& out_dir) {
   const auto t0 = std::chrono::steady_clock::now();
   const World world = BuildWorld(opts);  // checks opts
+  return WriteSynthWorld(world, out_dir, t0);
+}
+
+SynthSummary WriteSynthWorld(const World& world, const fs::path& out_dir, std::chrono::steady_clock::time_point t0) {
+  const SynthOptions& opts = world.opts;
   const int threads = ResolveThreads(opts.threads);
   const size_t window = static_cast<size_t>(2 * threads);
   SynthSummary sum;
@@ -199,11 +221,11 @@ SynthSummary WriteSynthDataset(const SynthOptions& opts, const fs::path& out_dir
       if (first[img] == first[img + 1]) return;
       const View& v = world.db[img];
       const std::vector<int> ents = PatchEntities(world, v);
-      const std::vector<double> g = ImageShift(world, v);
+      const auto means = ViewMeans(world, v, ents);
       std::vector<double> tmp(D);
       for (size_t k = first[img]; k < first[img + 1]; ++k) {
         const size_t p = picks[k] % N;
-        PatchFeature(world, v, ents[p], g, p, 0, tmp.data(), sample.data() + k * D);
+        PatchFeature(world, v, means.at(ents[p]), p, 0, tmp.data(), sample.data() + k * D);
       }
     });
   }

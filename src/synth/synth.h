@@ -6,6 +6,7 @@
 // SF-XL / Pitts30K ground truth makes a database image a positive iff it overlaps the query by >= 28 %.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -40,6 +41,9 @@ struct SynthSummary {
 // Generates and writes everything; deterministic in opts (any thread count). Files are written under
 // temporary names and renamed into place, so an interrupted run leaves no half-written cache behind.
 SynthSummary WriteSynthDataset(const SynthOptions& opts, const fs::path& out_dir);
+// The same for a world built (and possibly edited) by the caller; t0 is where the reported time starts.
+SynthSummary WriteSynthWorld(const World& world, const fs::path& out_dir,
+                             std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now());
 
 // The DINO-like features of one view: [grid_h * grid_w, dim], unit rows:
 // normalize(prototype(entity at patch centre) + image shift + noise). With centres ([clusters, dim]) and

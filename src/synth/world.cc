@@ -96,11 +96,19 @@ World BuildWorld(const SynthOptions& opts) {
     return static_cast<int>(base / D);
   };
   auto object_class = [&] { return kFirstObjectClass + static_cast<int>(rng.Index(opts.classes - kFirstObjectClass)); };
+  // Classes of unique things (facades and objects): the last `unique_classes` classes (0 = any class).
+  auto unique_class = [&] {
+    const int n = opts.unique_classes > 0 ? std::min(opts.unique_classes, opts.classes - kFacadeClass) : opts.classes - kFacadeClass;
+    return opts.classes - n + static_cast<int>(rng.Index(n));
+  };
   const int sky_proto = add_proto(kSkyClass);
   std::vector<int> tile_protos, facade_protos, object_protos;
   for (int k = 0; k < opts.ground_tiles; ++k) tile_protos.push_back(add_proto(kGroundClass));
   for (int k = 0; k < opts.shared_facades; ++k) facade_protos.push_back(add_proto(kFacadeClass + k % 2));
-  for (int k = 0; k < opts.shared_objects; ++k) object_protos.push_back(add_proto(object_class()));
+  // Common objects come in few kinds (variants of the first third of the object classes); unique objects
+  // and facades may be of any class, so most of them fall in classes that hold no common prototype.
+  const int common_classes = std::max(1, (opts.classes - kFirstObjectClass) / 3);
+  for (int k = 0; k < opts.shared_objects; ++k) object_protos.push_back(add_proto(kFirstObjectClass + k % common_classes));
   w.num_shared_protos = w.num_protos();
 
   const double density = std::max(0.5, (opts.masks_per_image - kBackgroundMasks) / kMasksPerDensity);
@@ -117,9 +125,26 @@ World BuildWorld(const SynthOptions& opts) {
     w.entities.push_back(e);
     return static_cast<int>(w.entities.size()) - 1;
   };
+  // Themes: places of one theme (p % themes) draw their common content from the same subsets of the shared
+  // prototypes (a district's ground, facades and street furniture), so whole-image statistics of twin places
+  // agree while their unique objects and arrangements differ.
+  struct Theme {
+    int tile = 0;
+    std::vector<uint64_t> facades, objects;
+  };
+  const int n_themes = std::max(1, (n_places + opts.places_per_theme - 1) / opts.places_per_theme);
+  std::vector<Theme> themes(n_themes);
+  for (auto& t : themes) {
+    t.tile = static_cast<int>(rng.Index(tile_protos.size()));
+    const uint64_t nf = opts.places_per_theme > 1 ? std::max<uint64_t>(1, facade_protos.size() / 2) : facade_protos.size();
+    const uint64_t no = opts.places_per_theme > 1 ? std::max<uint64_t>(1, object_protos.size() / 2) : object_protos.size();
+    t.facades = rng.Sample(facade_protos.size(), nf);
+    t.objects = rng.Sample(object_protos.size(), no);
+  }
   for (int p = 0; p < n_places; ++p) {
     Place pl;
     pl.in_database = p < n_db_places;
+    const Theme& theme = themes[p % n_themes];
     pl.length = (windows[p] - 1) * opts.window_stride * W + W + opts.query_shift_max * W + 2 * jitter;
     pl.y_sky = rng.Uniform(0.12, 0.28) * H;
     pl.y_ground = rng.Uniform(0.68, 0.82) * H;
@@ -129,7 +154,7 @@ World BuildWorld(const SynthOptions& opts) {
     e.proto = sky_proto;
     pl.sky = add_entity(e);
     e.kind = EntityKind::kGround;
-    e.proto = tile_protos[rng.Index(tile_protos.size())];
+    e.proto = tile_protos[theme.tile];
     pl.ground = add_entity(e);
     // Buildings cover the facade band contiguously, with a margin of W on both sides of the strip.
     for (double x = -W; x < pl.length + W;) {
@@ -139,8 +164,10 @@ World BuildWorld(const SynthOptions& opts) {
       b.x0 = x;
       b.x1 = x + rng.Uniform(0.5, 1.2) * W;
       const bool shared = rng.Bernoulli(opts.p_shared_facade);
-      const int pick = static_cast<int>(rng.Index(facade_protos.size()));
-      b.proto = shared ? facade_protos[pick] : add_proto(kFacadeClass + pick % 2);
+      const uint64_t pick = theme.facades[rng.Index(theme.facades.size())];
+      // A unique facade may look like any facade or object class (it need not resemble the common ones).
+      b.proto = shared ? facade_protos[pick]
+                       : add_proto(unique_class());
       pl.buildings.push_back(add_entity(b));
       x = b.x1;
     }
@@ -153,11 +180,11 @@ World BuildWorld(const SynthOptions& opts) {
       const double cy = rng.Uniform(0.1 * H, 0.95 * H);
       // Common objects (shared prototypes) are larger, unique ones smaller (the fixture's 1.2x / 0.6x).
       const bool shared = rng.Bernoulli(opts.p_shared_object);
-      const double f = size_scale * (shared ? 1.2 : 0.6);
+      const double f = size_scale * (shared ? opts.shared_object_scale : opts.unique_object_scale);
       const double ow = rng.Uniform(0.07, 0.25) * W * f, oh = rng.Uniform(0.1, 0.4) * H * f;
       o.shape = rng.Bernoulli(0.55) ? Shape::kRect : Shape::kEllipse;
-      const int pick = static_cast<int>(rng.Index(object_protos.size()));
-      o.proto = shared ? object_protos[pick] : add_proto(object_class());
+      const uint64_t pick = theme.objects[rng.Index(theme.objects.size())];
+      o.proto = shared ? object_protos[pick] : add_proto(unique_class());
       o.x0 = cx - 0.5 * ow;
       o.x1 = cx + 0.5 * ow;
       o.y0 = cy - 0.5 * oh;
@@ -226,7 +253,8 @@ World BuildWorld(const SynthOptions& opts) {
         o.place = v.place;
         o.kind = EntityKind::kObject;
         const double cx = v.x0 + vr.Uniform(0, W), cy = v.y0 + vr.Uniform(0.3 * H, 0.95 * H);
-        const double ow = vr.Uniform(0.07, 0.25) * W * size_scale * 1.2, oh = vr.Uniform(0.1, 0.4) * H * size_scale * 1.2;
+        const double ow = vr.Uniform(0.07, 0.25) * W * opts.transient_scale,
+                     oh = vr.Uniform(0.1, 0.4) * H * opts.transient_scale;
         o.shape = vr.Bernoulli(0.55) ? Shape::kRect : Shape::kEllipse;
         o.proto = object_protos[vr.Index(object_protos.size())];
         o.x0 = cx - 0.5 * ow;

@@ -14,12 +14,48 @@
 namespace vpr {
 
 std::string ReadFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) ThrowInput("cannot open '{}': {}", path.string(), std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) ThrowInput("error reading '{}'", path.string());
-  return ss.str();
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) ThrowInput("cannot open '{}': {}", path.string(), std::strerror(errno));
+  // One buffer sized from the file, filled by read(2): large pickles and artefacts load at disk speed.
+  std::string out;
+  const off_t size = ::lseek(fd, 0, SEEK_END);
+  if (size > 0) out.reserve(static_cast<size_t>(size));
+  ::lseek(fd, 0, SEEK_SET);
+  char buf[1 << 16];
+  for (;;) {
+    if (size > 0 && out.size() < static_cast<size_t>(size)) {
+      const size_t old = out.size();
+      out.resize(static_cast<size_t>(size));
+      const ssize_t r = ::read(fd, out.data() + old, out.size() - old);
+      if (r < 0 && errno == EINTR) {
+        out.resize(old);
+        continue;
+      }
+      if (r <= 0) {
+        const int e = errno;
+        out.resize(old);
+        if (r < 0) {
+          ::close(fd);
+          ThrowInput("error reading '{}': {}", path.string(), std::strerror(e));
+        }
+        break;
+      }
+      out.resize(old + static_cast<size_t>(r));
+      continue;
+    }
+    // Past the size seen at open (or unknown size): read the rest in chunks.
+    const ssize_t r = ::read(fd, buf, sizeof(buf));
+    if (r < 0 && errno == EINTR) continue;
+    if (r < 0) {
+      const int e = errno;
+      ::close(fd);
+      ThrowInput("error reading '{}': {}", path.string(), std::strerror(e));
+    }
+    if (r == 0) break;
+    out.append(buf, static_cast<size_t>(r));
+  }
+  ::close(fd);
+  return out;
 }
 
 void EnsureDir(const fs::path& dir) {

@@ -172,6 +172,8 @@ TEST(Descriptors, ErrorsNameTheKeyAndTheFile) {
                     "queries_without_positives 'none'", "skip or all");
   EXPECT_THROW_WITH(LoadDataset(YAML::Node("amstertime"), Ctx("")), "root 'AmsterTime' is relative",
                     "--data-root or $VPRBENCH_DATA");
+  EXPECT_THROW_WITH(LoadDataset(YAML::Node("msls_cph"), Ctx("")), "npy_dir: ${data_root}/msls_npy_files",
+                    "no data root is set");
   EXPECT_THROW_WITH(LoadDataset(Yaml("{extends: amstertime, image_size: [256]}"), ctx), "image_size",
                     "[width, height]");
   EXPECT_THROW_WITH(LoadDataset(Yaml("{name: x, adapter: vg}"), ctx), "adapter 'vg' needs the database images",

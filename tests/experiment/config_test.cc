@@ -10,7 +10,7 @@ namespace {
 TEST(PipelineConfig, DefaultsAreTheReleasedCode) {
   const PipelineConfig c;
   EXPECT_EQ(c.CanonicalString(),
-            "dinov2_vitg14|vocab=domain|regions=sam|order=3|small=code|agg=vlad-hard|pca=1024w:fit:s42:m50000:auto:f32|"
+            "dinov2_vitg14|vocab=domain|regions=sam|order=3|small=code|agg=vlad-hard|pca=1024w:fit:s42:m50000:auto:f64|"
             "index=flat:k200|rank=simw:global:50:numpy|top=10|recall=auto:1,5,10");
 }
 

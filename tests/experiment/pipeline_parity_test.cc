@@ -126,8 +126,10 @@ TEST_P(PipelineParity, MatchesTheReference) {
     worst = std::max(worst, std::abs(out.q.data[i] - (use_pca ? ref_q[i] : ref_q32[i])));
   EXPECT_LT(worst, use_pca ? 1e-4 : 1e-5) << run << " descriptors";
 
-  // Segment matches, image rankings, recall.
-  ExpectSameMatches(out.matches, fx.out.ReadInt64s(run + "/faiss_I"), fx.out.ReadFloats(run + "/faiss_D"), 1e-5, run);
+  // Segment matches (exact up to ties with the reference's float64 arithmetic; the float32 transform may
+  // reorder near-ties, so only its rankings and recall are compared), image rankings, recall.
+  if (std::string(precision) == "float64")
+    ExpectSameMatches(out.matches, fx.out.ReadInt64s(run + "/faiss_I"), fx.out.ReadFloats(run + "/faiss_D"), 1e-5, run);
   const auto ref_top5 = fx.out.ReadInt64s(run + "/borda_top5");
   for (size_t q = 0; q < fx.q_names.size(); ++q) {
     std::vector<int64_t> ref;

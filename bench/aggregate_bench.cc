@@ -3,7 +3,6 @@
 // thread, and the throughput of all threads) and the ratio to the lower bound given by the image's dense
 // matrix products (assignment, VLAD, PCA) at the sgemm rate measured in the same run.
 #include <cblas.h>
-#include <malloc.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -16,6 +15,7 @@
 #include "experiment/describe.h"
 #include "synth/synth.h"
 #include "util/blas.h"
+#include "util/memory.h"
 #include "util/thread_pool.h"
 
 namespace {
@@ -53,13 +53,8 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "Threads for the throughput run (default: all cores)");
   app.add_option("--reps", reps, "Repetitions, best taken (default 2)");
   app.add_option("--data", data, "Folder for the synthetic data (default: a temporary folder, removed at exit)");
-  bool mmap_threshold = false;
-  app.add_flag("--keep-heap", mmap_threshold, "mallopt: serve large blocks from the heap (no per-image page faults)");
   CLI11_PARSE(app, argc, argv);
-  if (mmap_threshold) {
-    mallopt(M_MMAP_THRESHOLD, 1 << 30);
-    mallopt(M_TRIM_THRESHOLD, 1 << 30);
-  }
+  vpr::KeepFreedMemory();
   threads = vpr::ResolveThreads(threads);
 
   const vpr::fs::path dir = data.empty() ? vpr::fs::temp_directory_path() / "vprbench-bench-aggregate" : vpr::fs::path(data);
@@ -103,53 +98,77 @@ int main(int argc, char** argv) {
   cfg.regions.order = order;
   cfg.pca.components = components;
   const vpr::GridMapping grid(so.width, so.height, so.SamWidth(), so.SamHeight());
-  const vpr::ImageDescriber describer(cfg, grid, vocab, &pca);
-  const vpr::PcaProjector projector(pca, vpr::PcaPrecision::kFloat32, 1);
+  vpr::PipelineConfig cfg32 = cfg;
+  cfg32.pca.precision = "float32";
+  const vpr::ImageDescriber d64(cfg, grid, vocab, &pca), d32(cfg32, grid, vocab, &pca);
+  constexpr size_t kGroup = 4;  // as experiment/pipeline.cc: one PCA product per group of 4 images
 
   // Stage times on one thread (BLAS single-threaded), best of reps.
   const vpr::ScopedBlasThreads one(1);
-  double t_regions = 1e30, t_assign = 1e30, t_vlad = 1e30, t_pca = 1e30, t_total1 = 1e30;
+  const double n = names.size();
+  double t_regions = 1e30, t_assign = 1e30, t_vlad = 1e30, t_pca64 = 1e30, t_pca32 = 1e30;
   double flops = 0;
   int64_t segments = 0;
   for (int r = 0; r < reps; ++r) {
-    double a = 0, b = 0, c = 0, d = 0;
+    double a = 0, b = 0, c = 0, p64 = 0, p32 = 0;
     flops = 0;
     segments = 0;
-    for (size_t i = 0; i < names.size(); ++i) {
+    for (size_t g0 = 0; g0 < names.size(); g0 += kGroup) {
+      std::vector<vpr::ImageDescription> group;
+      for (size_t i = g0; i < std::min(names.size(), g0 + kGroup); ++i) {
+        auto t = Clock::now();
+        const vpr::RegionSet R = d64.Regions(masks[i]);
+        a += Since(t);
+        t = Clock::now();
+        const vpr::AssignedFeatures af = vpr::AssignFeatures(feats[i], vocab);
+        b += Since(t);
+        t = Clock::now();
+        vpr::ImageDescription desc;
+        desc.dim = components;
+        desc.num_segments = R.rows();
+        desc.vlad = vpr::HardVlad(af, R);
+        c += Since(t);
+        const double S = R.rows(), N = af.num_patches;
+        flops += 2 * N * dim * vocab.num_clusters + 2 * S * N * dim + 2 * S * double(V) * components;
+        segments += R.rows();
+        group.push_back(std::move(desc));
+      }
+      std::vector<vpr::ImageDescription*> ptrs;
+      for (auto& x : group) ptrs.push_back(&x);
       auto t = Clock::now();
-      const vpr::RegionSet R = describer.Regions(masks[i]);
-      a += Since(t);
+      d32.Project(ptrs, /*keep_vlad=*/true);
+      p32 += Since(t);
       t = Clock::now();
-      const vpr::AssignedFeatures af = vpr::AssignFeatures(feats[i], vocab);
-      b += Since(t);
-      t = Clock::now();
-      const std::vector<double> v = vpr::HardVlad(af, R);
-      c += Since(t);
-      std::vector<float> out(size_t(R.rows()) * components);
-      t = Clock::now();
-      projector.Apply(v.data(), R.rows(), out.data(), true);
-      d += Since(t);
-      const double S = R.rows(), N = af.num_patches;
-      flops += 2 * N * dim * vocab.num_clusters + 2 * S * N * dim + 2 * S * double(V) * components;
-      segments += R.rows();
+      d64.Project(ptrs);
+      p64 += Since(t);
     }
     t_regions = std::min(t_regions, a);
     t_assign = std::min(t_assign, b);
     t_vlad = std::min(t_vlad, c);
-    t_pca = std::min(t_pca, d);
-    t_total1 = std::min(t_total1, a + b + c + d);
+    t_pca64 = std::min(t_pca64, p64);
+    t_pca32 = std::min(t_pca32, p32);
   }
-  const double n = names.size();
-  // Whole Describe() per image on all threads (one image per thread, BLAS single-threaded).
-  double t_par = 1e30;
-  for (int r = 0; r < reps; ++r) {
-    const auto t = Clock::now();
-    vpr::ParallelFor(names.size(), threads, [&](size_t i, int) { (void)describer.Describe(masks[i], feats[i], false); });
-    t_par = std::min(t_par, Since(t));
-  }
+  // The pipeline's own path on all threads: one group of images per task, BLAS single-threaded.
+  auto throughput = [&](const vpr::ImageDescriber& d) {
+    double best = 1e30;
+    for (int r = 0; r < reps; ++r) {
+      const auto t = Clock::now();
+      vpr::ParallelFor((names.size() + kGroup - 1) / kGroup, threads, [&](size_t g, int) {
+        std::vector<vpr::ImageDescription> group;
+        for (size_t i = g * kGroup; i < std::min(names.size(), (g + 1) * kGroup); ++i)
+          group.push_back(d.DescribeVlad(masks[i], feats[i], false));
+        std::vector<vpr::ImageDescription*> ptrs;
+        for (auto& x : group) ptrs.push_back(&x);
+        d.Project(ptrs);
+      });
+      best = std::min(best, Since(t));
+    }
+    return best;
+  };
+  const double t_par64 = throughput(d64), t_par32 = throughput(d32);
   const double rate1 = SgemmRate(256, 1024, 8192, 1, 3);
   const double rateT = SgemmRate(1024, 1024, 8192, threads, 3);
-  const double pca_rate = 2.0 * double(segments) * V * components / t_pca / 1e9;
+  const double pca_flops = 2.0 * double(segments) * V * components;
 
   std::printf("\n%zu images, %.1f SuperSegments per image, VLAD dim C*D = %lld, PCA %d components, order %d\n",
               names.size(), segments / n, (long long)V, components, order);
@@ -159,13 +178,23 @@ int main(int argc, char** argv) {
   std::printf("regions (Delaunay, order, grid): %8.2f ms/image\n", 1000 * t_regions / n);
   std::printf("assignment (sgemm N x D x C):    %8.2f ms/image\n", 1000 * t_assign / n);
   std::printf("hard VLAD (dgemm per cluster):   %8.2f ms/image\n", 1000 * t_vlad / n);
-  std::printf("PCA + L2 (sgemm S x CD x k):     %8.2f ms/image (%.1f GFLOP/s)\n", 1000 * t_pca / n, pca_rate);
-  const double lb1 = flops / (rate1 * 1e9);
-  std::printf("one thread:  %8.2f ms/image; lower bound %.2f ms/image (%.2f GFLOP per image at %.1f GFLOP/s); ratio %.2f\n",
-              1000 * t_total1 / n, 1000 * lb1 / n, flops / n / 1e9, rate1, t_total1 / lb1);
-  const double lbT = flops / (rateT * 1e9);
-  std::printf("%d threads:  %8.2f ms/image throughput; lower bound %.2f ms/image at %.1f GFLOP/s; ratio %.2f\n",
-              threads, 1000 * t_par / n, 1000 * lbT / n, rateT, t_par / lbT);
+  std::printf("PCA + L2, float64 (default):     %8.2f ms/image (%.1f GFLOP/s, groups of %zu images)\n",
+              1000 * t_pca64 / n, pca_flops / t_pca64 / 1e9, kGroup);
+  std::printf("PCA + L2, float32:               %8.2f ms/image (%.1f GFLOP/s)\n", 1000 * t_pca32 / n,
+              pca_flops / t_pca32 / 1e9);
+  const double lb1 = flops / (rate1 * 1e9), lbT = flops / (rateT * 1e9);
+  const double base1 = t_regions + t_assign + t_vlad;
+  std::printf("lower bound: %.2f GFLOP per image of dense products -> %.2f ms/image at %.1f GFLOP/s (1 thread), "
+              "%.2f ms/image at %.1f GFLOP/s (%d threads)\n",
+              flops / n / 1e9, 1000 * lb1 / n, rate1, 1000 * lbT / n, rateT, threads);
+  std::printf("one thread,  float64 PCA: %8.2f ms/image, ratio to the bound %.2f\n", 1000 * (base1 + t_pca64) / n,
+              (base1 + t_pca64) / lb1);
+  std::printf("one thread,  float32 PCA: %8.2f ms/image, ratio to the bound %.2f\n", 1000 * (base1 + t_pca32) / n,
+              (base1 + t_pca32) / lb1);
+  std::printf("%d threads, float64 PCA: %8.2f ms/image throughput, ratio to the bound %.2f\n", threads,
+              1000 * t_par64 / n, t_par64 / lbT);
+  std::printf("%d threads, float32 PCA: %8.2f ms/image throughput, ratio to the bound %.2f\n", threads,
+              1000 * t_par32 / n, t_par32 / lbT);
   if (data.empty()) vpr::fs::remove_all(dir);
   return 0;
 }

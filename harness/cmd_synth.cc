@@ -24,7 +24,7 @@ Command SynthCommand() {
             sub.add_option("--preset", f->preset, "Preset: " + Join(synth::SynthOptions::PresetNames(), ", "))
                 ->capture_default_str();
             sub.add_option("--out", f->out, "Output folder (created; files of the layout are overwritten)")->required();
-            sub.add_option("--seed", f->seed, "Random seed (default 1); everything is a function of it");
+            sub.add_option("--seed", f->seed, "Random seed (default: the preset's, tiny 5, others 1); everything is a function of it");
             sub.add_option("--name", f->name, "Dataset name (file prefix; default synth<preset>)");
             sub.add_option("--db", f->db, "Number of database images");
             sub.add_option("--queries", f->queries, "Number of query images");

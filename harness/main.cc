@@ -5,6 +5,7 @@
 #include "commands.h"
 #include "util/error.h"
 #include "util/log.h"
+#include "util/memory.h"
 
 namespace vpr::cli {
 
@@ -15,6 +16,7 @@ std::vector<Command> AllCommands() {
 }  // namespace vpr::cli
 
 int main(int argc, char** argv) {
+  vpr::KeepFreedMemory();
   CLI::App app{"vprbench: reproduce SegVLAD (Revisit Anything, ECCV 2024) from its original cache files"};
   app.require_subcommand(1);
   bool quiet = false, verbose = false;

@@ -73,7 +73,7 @@ class StageTimer {
     const auto now = std::chrono::steady_clock::now();
     const double s = std::chrono::duration<double>(now - start_).count();
     start_ = now;
-    LogInfo("PCA fit: {} took {:.2f} s", stage, s);
+    LogDebug("PCA fit: {} took {:.2f} s", stage, s);
     if (report_) report_->stage_seconds.emplace_back(stage, s);
   }
 

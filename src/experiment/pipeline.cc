@@ -257,6 +257,18 @@ RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const Datase
   const fs::path vocab_path = ResolveVocabulary(ds, cfg.vocabulary, cfg.backbone, ctx);
   const Vocabulary vocab = Vocabulary::Load(vocab_path);
   const GridMapping grid(ds.image_width, ds.image_height, ds.sam_width, ds.sam_height);
+  // Pre-flight on the first image of each split: wrong sizes fail now, not after an hour of descriptors.
+  for (const auto* f : {&dbf, &qf}) {
+    const std::string& first = f == &dbf ? ds.db_images.front() : ds.q_images.front();
+    const auto [D, h, w] = f->Shape(first);
+    if (D != vocab.dim)
+      ThrowInput("dataset '{}': features in '{}' have D={} (image '{}'), but the vocabulary '{}' has D={}", ds.name,
+                 f->path().string(), D, first, vocab_path.string(), vocab.dim);
+    if (h != grid.grid_h() || w != grid.grid_w())
+      ThrowInput("dataset '{}': the feature grid of image '{}' in '{}' is {}x{} (h x w), but image_size {}x{} gives {}x{}",
+                 ds.name, first, f->path().string(), h, w, ds.image_width, ds.image_height, grid.grid_h(),
+                 grid.grid_w());
+  }
   times["open"] = Seconds(t0);
 
   const std::string identity = DatasetIdentity(ds, files, vocab_path);

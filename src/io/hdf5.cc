@@ -393,7 +393,9 @@ void File::CreateGroup(const std::string& group_path) {
   for (const std::string& p : Prefixes(group_path)) {
     if (H5Lexists(file_.get(), p.c_str(), H5P_DEFAULT) > 0) continue;
     H5Eclear2(H5E_DEFAULT);
-    Id g(H5Gcreate2(file_.get(), p.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+    Id gcpl(H5Pcreate(H5P_GROUP_CREATE), H5Pclose);
+    H5Pset_obj_track_times(gcpl.get(), false);
+    Id g(H5Gcreate2(file_.get(), p.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose);
     if (!g.valid()) Fail("cannot create group", p);
   }
 }
@@ -414,6 +416,8 @@ void WriteRaw(File& f, hid_t file_id, const std::string& path, const std::vector
   Id space(dims.empty() ? H5Screate(H5S_SCALAR) : H5Screate_simple(static_cast<int>(hd.size()), hd.data(), nullptr),
            H5Sclose);
   Id dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  // No modification times in the object headers: the same data always give the same file bytes.
+  H5Pset_obj_track_times(dcpl.get(), false);
   if (!chunks.empty()) {
     std::vector<hsize_t> hc(chunks.begin(), chunks.end());
     H5Pset_chunk(dcpl.get(), static_cast<int>(hc.size()), hc.data());

@@ -18,7 +18,7 @@ constexpr size_t kBlock = 512;  // fixed row blocks: the product's rounding neve
 }  // namespace
 
 std::vector<int> CosineAssign(const float* x, size_t n, int dim, const float* centres, int k, int threads,
-                              std::vector<float>* margin) {
+                              std::vector<float>* margin, std::vector<float>* best_cos) {
   VPR_CHECK(k >= 1 && dim >= 1, "CosineAssign: k = {}, dim = {}", k, dim);
   RowMat cn = Eigen::Map<const RowMat>(centres, k, dim);
   for (int c = 0; c < k; ++c) {
@@ -27,6 +27,7 @@ std::vector<int> CosineAssign(const float* x, size_t n, int dim, const float* ce
   }
   std::vector<int> labels(n);
   if (margin) margin->assign(n, 0.f);
+  if (best_cos) best_cos->assign(n, 0.f);
   const size_t blocks = (n + kBlock - 1) / kBlock;
   ParallelFor(blocks, threads, [&](size_t bi, int) {
     const size_t r0 = bi * kBlock, rows = std::min(kBlock, n - r0);
@@ -47,6 +48,7 @@ std::vector<int> CosineAssign(const float* x, size_t n, int dim, const float* ce
       }
       labels[r0 + r] = best;
       if (margin) (*margin)[r0 + r] = k > 1 ? b1 - b2 : 1.f;
+      if (best_cos) (*best_cos)[r0 + r] = b1;
     }
   });
   return labels;
@@ -63,8 +65,9 @@ KMeansResult CosineKMeans(const float* x, size_t n, int dim, int k, int iteratio
   rng.Shuffle(rows);
   for (int c = 0; c < k; ++c) std::copy_n(x + rows[c] * dim, dim, res.centres.begin() + static_cast<size_t>(c) * dim);
   std::vector<double> sums(static_cast<size_t>(k) * dim);
+  std::vector<float> best;
   for (int it = 0; it < iterations; ++it) {
-    const std::vector<int> labels = CosineAssign(x, n, dim, res.centres.data(), k, threads);
+    const std::vector<int> labels = CosineAssign(x, n, dim, res.centres.data(), k, threads, nullptr, &best);
     std::fill(sums.begin(), sums.end(), 0.0);
     res.sizes.assign(k, 0);
     for (size_t i = 0; i < n; ++i) {  // row order: deterministic double sums
@@ -73,11 +76,24 @@ KMeansResult CosineKMeans(const float* x, size_t n, int dim, int k, int iteratio
       for (int d = 0; d < dim; ++d) s[d] += xi[d];
       ++res.sizes[labels[i]];
     }
+    // Rows by how badly they are represented (lowest best cosine first, then row order): seeds for empty
+    // clusters.
+    std::vector<size_t> worst;
     for (int c = 0; c < k; ++c) {
-      if (res.sizes[c] == 0) continue;  // keep the previous centre
-      const double inv = 1.0 / static_cast<double>(res.sizes[c]);
-      for (int d = 0; d < dim; ++d)
-        res.centres[static_cast<size_t>(c) * dim + d] = static_cast<float>(sums[static_cast<size_t>(c) * dim + d] * inv);
+      if (res.sizes[c] > 0) {
+        const double inv = 1.0 / static_cast<double>(res.sizes[c]);
+        for (int d = 0; d < dim; ++d)
+          res.centres[static_cast<size_t>(c) * dim + d] = static_cast<float>(sums[static_cast<size_t>(c) * dim + d] * inv);
+        continue;
+      }
+      if (worst.empty()) {
+        worst.resize(n);
+        for (size_t i = 0; i < n; ++i) worst[i] = i;
+        std::stable_sort(worst.begin(), worst.end(), [&](size_t a, size_t b) { return best[a] < best[b]; });
+        std::reverse(worst.begin(), worst.end());  // pop_back takes the worst
+      }
+      std::copy_n(x + worst.back() * dim, dim, res.centres.begin() + static_cast<size_t>(c) * dim);
+      worst.pop_back();
     }
     res.iterations = it + 1;
   }

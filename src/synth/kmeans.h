@@ -16,13 +16,14 @@ struct KMeansResult {
 };
 
 // x: [n, dim] rows (unit norm expected). Initial centres: k distinct rows chosen with `seed`. A cluster that
-// becomes empty keeps its previous centre. Deterministic for any `threads`.
+// becomes empty is re-seeded with the row worst represented by the current centres (lowest best cosine), so
+// the result has no empty clusters (when n >= k). Deterministic for any `threads`.
 KMeansResult CosineKMeans(const float* x, size_t n, int dim, int k, int iterations, uint64_t seed, int threads);
 
-// Label of every row (argmax of <x, c / |c|>, first index on ties) and, if margin != nullptr, the gap
-// between the best and the second-best cosine. Rows are processed in fixed blocks, so results do not depend
-// on `threads`.
+// Label of every row (argmax of <x, c / |c|>, first index on ties); optionally the gap between the best and
+// the second-best cosine (margin) and the best cosine itself (best). Rows are processed in fixed blocks, so
+// results do not depend on `threads`.
 std::vector<int> CosineAssign(const float* x, size_t n, int dim, const float* centres, int k, int threads,
-                              std::vector<float>* margin = nullptr);
+                              std::vector<float>* margin = nullptr, std::vector<float>* best = nullptr);
 
 }  // namespace vpr::synth

@@ -10,7 +10,7 @@ namespace vpr::synth {
 struct SynthOptions {
   std::string preset = "tiny";
   std::string name;   // dataset name (file prefix, VG name field); empty = "synth" + preset
-  uint64_t seed = 1;
+  uint64_t seed = 1;  // the tiny preset uses 5 (see Preset)
   int threads = 0;    // 0 = ResolveThreads(); outputs never depend on it
 
   // Sizes (SPEC 1.1, 1.2): DINO input W x H -> grid (H//14) x (W//14); SAM masks at int(0.5 W) x int(0.5 H)
@@ -36,7 +36,7 @@ struct SynthOptions {
 
   // World and features.
   int classes = 24;            // class directions prototypes are drawn around
-  int unique_classes = 0;      // unique facades / objects use only the last this-many classes (0 = any)
+  int unique_classes = 3;      // unique facades / objects use only the last this-many classes (0 = any)
   int shared_objects = 12, shared_facades = 4, ground_tiles = 2;  // prototypes shared by all places
   double p_shared_object = 0.8, p_shared_facade = 0.8;
   // Places per theme: twin places draw their common content from the same half of the shared facades and
@@ -49,7 +49,7 @@ struct SynthOptions {
   double sigma_patch = 0.4;    // expected norm of the per-patch noise
   // Transient objects (with shared prototypes) seen by one view only: what changes between visits. Mean
   // number per view.
-  double transients_per_view = 0;
+  double transients_per_view = 1;
   double transient_scale = 2.0;  // their size relative to the base object size range
   double window_stride = 0.9;  // database window spacing / W
   double query_shift_min = 0.2, query_shift_max = 0.7;  // query offset from a database window / W

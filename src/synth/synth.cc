@@ -153,6 +153,7 @@ SynthSummary WriteSynthDataset(const SynthOptions& opts, const fs::path& out_dir
 
 SynthSummary WriteSynthWorld(const World& world, const fs::path& out_dir, std::chrono::steady_clock::time_point t0) {
   const SynthOptions& opts = world.opts;
+  opts.Check();
   const int threads = ResolveThreads(opts.threads);
   const size_t window = static_cast<size_t>(2 * threads);
   SynthSummary sum;
@@ -194,8 +195,10 @@ SynthSummary WriteSynthWorld(const World& world, const fs::path& out_dir, std::c
     writer.Close();
     Publish(Partial(path), path);
   };
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   write_masks(world.db, db_rec, P.db_masks);
   write_masks(world.queries, q_rec, P.q_masks);
+  LogDebug("synth: masks written after {:.2f} s", elapsed());
 
   // ---- vocabulary: cosine k-means on (a sample of) the database patches ----
   const size_t N = static_cast<size_t>(gh) * gw;
@@ -242,6 +245,7 @@ SynthSummary WriteSynthWorld(const World& world, const fs::path& out_dir, std::c
   }
   // torch.save names the archive folder after the file stem, as in the released vocabularies.
   SaveTorchTensor(P.vocabulary, {opts.clusters, D}, km.centres, "c_centers");
+  LogDebug("synth: vocabulary ({} patches, {} iterations) written after {:.2f} s", n_sample, km.iterations, elapsed());
 
   // ---- features ----
   sum.min_label_margin = std::numeric_limits<double>::infinity();
@@ -268,6 +272,7 @@ SynthSummary WriteSynthWorld(const World& world, const fs::path& out_dir, std::c
   };
   write_features(world.db, P.db_features);
   write_features(world.queries, P.q_features);
+  LogDebug("synth: features written after {:.2f} s", elapsed());
 
   // ---- summary numbers ----
   sum.db_images = world.db.size();
@@ -334,9 +339,15 @@ SynthSummary WriteSynthWorld(const World& world, const fs::path& out_dir, std::c
                     {"shared_objects", opts.shared_objects},
                     {"shared_facades", opts.shared_facades},
                     {"ground_tiles", opts.ground_tiles},
+                    {"unique_classes", opts.unique_classes},
                     {"p_shared_object", opts.p_shared_object},
                     {"p_shared_facade", opts.p_shared_facade},
+                    {"places_per_theme", opts.places_per_theme},
+                    {"object_scale", {{"shared", opts.shared_object_scale}, {"unique", opts.unique_object_scale}}},
+                    {"transients_per_view", opts.transients_per_view},
+                    {"transient_scale", opts.transient_scale},
                     {"proto_spread", opts.proto_spread},
+                    {"instance_spread", opts.instance_spread},
                     {"sigma_image", opts.sigma_image},
                     {"sigma_patch", opts.sigma_patch},
                     {"window_stride", opts.window_stride},
@@ -391,7 +402,6 @@ SynthSummary WriteSynthWorld(const World& world, const fs::path& out_dir, std::c
       }
     }
     w["edge_cases"] = edges;
-    w["generation_seconds"] = Round3(sum.seconds);
     w["images"] = images;
     WriteFileAtomic(P.world_json, DumpLines(w));
   }

@@ -15,10 +15,11 @@ namespace vpr::synth {
 namespace {
 
 // Object density from the requested masks per image. Measured on the presets (world.json reports the
-// outcome): a view holds about kBackgroundMasks sky/ground/building masks, and every object per W of strip
-// adds about kMasksPerDensity masks (visible + kept objects, their parts and merges).
-constexpr double kBackgroundMasks = 4.5;
-constexpr double kMasksPerDensity = 1.1;
+// outcome): a view holds about kBackgroundMasks sky/ground/building masks plus about one mask per transient
+// object, and every static object per W of strip adds about kMasksPerDensity masks (visible and kept objects,
+// their parts and merges).
+constexpr double kBackgroundMasks = 5.3;
+constexpr double kMasksPerDensity = 1.15;
 // Object sizes shrink with density so that occlusion stays comparable (sizes are the parity fixture's at
 // 7 objects per W).
 constexpr double kReferenceDensity = 7.0;
@@ -32,10 +33,10 @@ std::string FormatName(double east, double north, const std::string& dataset, ch
 
 // (east, north) as a VG reader gets them: float fields 1 and 2 of the '@'-split name.
 void ParseUtm(View& v) {
-  const size_t a = v.name.find('@', 1), b = v.name.find('@', a + 1);
+  const size_t a = v.name.find('@', 1);
+  VPR_CHECK(a != std::string::npos, "bad synthetic name {}", v.name);
   v.east = std::strtod(v.name.c_str() + 1, nullptr);
   v.north = std::strtod(v.name.c_str() + a + 1, nullptr);
-  VPR_CHECK(a != std::string::npos && b != std::string::npos, "bad synthetic name {}", v.name);
 }
 
 double Dist(const View& a, const View& b) { return std::hypot(a.east - b.east, a.north - b.north); }
@@ -96,22 +97,25 @@ World BuildWorld(const SynthOptions& opts) {
     return static_cast<int>(base / D);
   };
   auto object_class = [&] { return kFirstObjectClass + static_cast<int>(rng.Index(opts.classes - kFirstObjectClass)); };
-  // Classes of unique things (facades and objects): the last `unique_classes` classes (0 = any class).
+  // Unique facades and objects use the last `unique_classes` classes (0 = any facade or object class).
   auto unique_class = [&] {
-    const int n = opts.unique_classes > 0 ? std::min(opts.unique_classes, opts.classes - kFacadeClass) : opts.classes - kFacadeClass;
+    const int any = opts.classes - kFacadeClass;
+    const int n = opts.unique_classes > 0 ? std::min(opts.unique_classes, any) : any;
     return opts.classes - n + static_cast<int>(rng.Index(n));
   };
   const int sky_proto = add_proto(kSkyClass);
   std::vector<int> tile_protos, facade_protos, object_protos;
   for (int k = 0; k < opts.ground_tiles; ++k) tile_protos.push_back(add_proto(kGroundClass));
   for (int k = 0; k < opts.shared_facades; ++k) facade_protos.push_back(add_proto(kFacadeClass + k % 2));
-  // Common objects come in few kinds (variants of the first third of the object classes); unique objects
-  // and facades may be of any class, so most of them fall in classes that hold no common prototype.
+  // Common objects come in few kinds (variants of the first third of the object classes). Unique facades
+  // and objects share a few other classes: a whole-image VLAD sums many of them in the same clusters, where
+  // they blur, while a segment isolates one (what makes segment retrieval win in this world).
   const int common_classes = std::max(1, (opts.classes - kFirstObjectClass) / 3);
   for (int k = 0; k < opts.shared_objects; ++k) object_protos.push_back(add_proto(kFirstObjectClass + k % common_classes));
   w.num_shared_protos = w.num_protos();
 
-  const double density = std::max(0.5, (opts.masks_per_image - kBackgroundMasks) / kMasksPerDensity);
+  const double density =
+      std::max(0.5, (opts.masks_per_image - kBackgroundMasks - opts.transients_per_view) / kMasksPerDensity);
   const double size_scale = std::min(1.0, std::sqrt(kReferenceDensity / density));
   const double jitter = 5.0 * s;
   const int n_db_places = (opts.db + opts.db_per_place - 1) / opts.db_per_place;
@@ -165,9 +169,7 @@ World BuildWorld(const SynthOptions& opts) {
       b.x1 = x + rng.Uniform(0.5, 1.2) * W;
       const bool shared = rng.Bernoulli(opts.p_shared_facade);
       const uint64_t pick = theme.facades[rng.Index(theme.facades.size())];
-      // A unique facade may look like any facade or object class (it need not resemble the common ones).
-      b.proto = shared ? facade_protos[pick]
-                       : add_proto(unique_class());
+      b.proto = shared ? facade_protos[pick] : add_proto(unique_class());
       pl.buildings.push_back(add_entity(b));
       x = b.x1;
     }

@@ -1,10 +1,12 @@
 // The synthetic world behind `vprbench synth`: places are horizontal street strips made of background bands
 // (sky, a facade split into buildings, ground) and foreground objects (rectangles, ellipses) in z-order;
-// every entity has a prototype feature. Database views are windows at regular offsets along a strip,
-// queries are windows shifted by a fraction of the width (partial overlap), so a query's positives are the
-// database windows it overlaps. Prototypes of the sky, the ground tiles, common facades and common objects
-// are shared by all places, which makes whole-image descriptors of different places similar while the
-// unique objects (and their arrangement) stay place-specific: the situation segment retrieval is built for.
+// every entity has a prototype feature near one of a few class directions. Database views are windows at
+// regular offsets along a strip, queries are windows shifted by a fraction of the width (partial overlap),
+// so a query's positives are the database windows it overlaps. Aliasing: the sky, ground-tile, common-facade
+// and common-object prototypes are shared by all places (places of one "theme" even share the same subset),
+// and every view adds transient objects of its own; whole-image descriptors of different places are
+// therefore similar, while the unique objects and facades stay place-specific: the situation segment
+// retrieval is built for.
 //
 // Coordinates are full-resolution (DINO input) pixels of a place's strip; a view with offset (x0, y0) sees
 // [x0, x0 + W) x [y0, y0 + H).

@@ -40,6 +40,19 @@ double SgemmRate(int M, int N, int K, int threads, int reps) {
   return 2.0 * M * N * K / best / 1e9;
 }
 
+// Best-of-reps GFLOP/s of an M x N x K dgemm with `threads` OpenBLAS threads.
+double DgemmRate(int M, int N, int K, int threads, int reps) {
+  std::vector<double> A(size_t(M) * K, 0.5), B(size_t(K) * N, 0.25), C(size_t(M) * N);
+  vpr::ScopedBlasThreads scope(threads);
+  double best = 1e30;
+  for (int r = 0; r < reps + 1; ++r) {
+    const auto t = Clock::now();
+    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasTrans, M, N, K, 1.0, A.data(), K, B.data(), K, 0.0, C.data(), N);
+    if (r > 0) best = std::min(best, Since(t));
+  }
+  return 2.0 * M * N * K / best / 1e9;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -169,11 +182,13 @@ int main(int argc, char** argv) {
   const double rate1 = SgemmRate(256, 1024, 8192, 1, 3);
   const double rateT = SgemmRate(1024, 1024, 8192, threads, 3);
   const double pca_flops = 2.0 * double(segments) * V * components;
+  const double drate1 = DgemmRate(256, 1024, 8192, 1, 3), drateT = DgemmRate(1024, 1024, 8192, threads, 3);
 
   std::printf("\n%zu images, %.1f SuperSegments per image, VLAD dim C*D = %lld, PCA %d components, order %d\n",
               names.size(), segments / n, (long long)V, components, order);
   std::printf("OpenBLAS core: %s\n", vpr::BlasCoreName().c_str());
   std::printf("sgemm rate (measured now): 1 thread %.1f GFLOP/s, %d threads %.1f GFLOP/s\n", rate1, threads, rateT);
+  std::printf("dgemm rate (measured now): 1 thread %.1f GFLOP/s, %d threads %.1f GFLOP/s\n", drate1, threads, drateT);
   std::printf("HDF5 read (masks + features):    %8.2f ms/image (not part of the bound)\n", read_ms);
   std::printf("regions (Delaunay, order, grid): %8.2f ms/image\n", 1000 * t_regions / n);
   std::printf("assignment (sgemm N x D x C):    %8.2f ms/image\n", 1000 * t_assign / n);
@@ -193,6 +208,10 @@ int main(int argc, char** argv) {
               (base1 + t_pca32) / lb1);
   std::printf("%d threads, float64 PCA: %8.2f ms/image throughput, ratio to the bound %.2f\n", threads,
               1000 * t_par64 / n, t_par64 / lbT);
+  // float64 arithmetic runs at the dgemm rate: the same products with the PCA at that rate.
+  const double lb64 = (flops - pca_flops) / (rateT * 1e9) + pca_flops / (drateT * 1e9);
+  std::printf("%d threads, float64 PCA vs its bound with the PCA at the dgemm rate (%.2f ms/image): ratio %.2f\n",
+              threads, 1000 * lb64 / n, t_par64 / lb64);
   std::printf("%d threads, float32 PCA: %8.2f ms/image throughput, ratio to the bound %.2f\n", threads,
               1000 * t_par32 / n, t_par32 / lbT);
   if (data.empty()) vpr::fs::remove_all(dir);

@@ -194,16 +194,20 @@ FeatureGrid FeatureCache::Read(const std::string& image, int expected_h, int exp
   g.w = static_cast<int>(w);
   g.dim = static_cast<int>(D);
   g.data.resize(chw.size());
-  for (int64_t d = 0; d < D; ++d) {
-    const float* src = chw.data() + d * N;
-    for (size_t q = 0; q < N; ++q) {
-      const float v = src[q];
-      if (!std::isfinite(v))
-        ThrowInput("features of image '{}' in '{}' contain {} at patch {} (row {}, col {}), channel {}", image,
-                   path().string(), v, q, q / w, q % w, d);
-      g.data[q * D + d] = v;
+  // Finite check on the contiguous buffer first (cheap), then a cache-blocked transpose to patch-major.
+  for (size_t k = 0; k < chw.size(); ++k)
+    if (!std::isfinite(chw[k])) {
+      const size_t d = k / N, q = k % N;
+      ThrowInput("features of image '{}' in '{}' contain {} at patch {} (row {}, col {}), channel {}", image,
+                 path().string(), chw[k], q, q / w, q % w, d);
     }
-  }
+  constexpr size_t kTile = 32;
+  for (size_t d0 = 0; d0 < static_cast<size_t>(D); d0 += kTile)
+    for (size_t q0 = 0; q0 < N; q0 += kTile) {
+      const size_t d1 = std::min<size_t>(d0 + kTile, D), q1 = std::min(q0 + kTile, N);
+      for (size_t d = d0; d < d1; ++d)
+        for (size_t q = q0; q < q1; ++q) g.data[q * D + d] = chw[d * N + q];
+    }
   return g;
 }
 

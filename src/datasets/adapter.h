@@ -81,6 +81,9 @@ GroundTruth RadiusGroundTruth(const Points& db, const Points& q, double radius, 
                               std::string unit, std::string source, std::string_view what);
 
 // Registration functions of the adapter files (called once by AdapterRegistry()).
+// Positives = database frames i-r..i+r of query frame i (natural order), rule "frame-window".
+void SetFrameWindow(Dataset& ds, int64_t r);
+
 void RegisterGenericAdapters(std::vector<AdapterInfo>& r);
 void RegisterBaiduAdapter(std::vector<AdapterInfo>& r);
 void RegisterPittsAdapter(std::vector<AdapterInfo>& r);

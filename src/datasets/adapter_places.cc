@@ -11,16 +11,6 @@
 namespace vpr {
 namespace {
 
-void SetFrameWindow(Dataset& ds, int64_t r) {
-  ds.gt = GroundTruth();
-  ds.gt.positives = FrameWindow(ds.q_images.size(), ds.db_images.size(), r);
-  ds.gt.junk.assign(ds.q_images.size(), {});
-  ds.gt.rule = "frame-window";
-  ds.gt.radius = static_cast<double>(r);
-  ds.gt.radius_unit = "frames";
-  ds.gt.source = "natural order of the image names";
-}
-
 // 17Places: positives = reference frames i-r..i+r. r = 15 is the SegVLAD code's value (the default here),
 // r = 5 the paper's default; the paper reports both. Or VPR-Bench's ground_truth_new.npy ([query, refs]).
 void PlacesAdapter(const AdapterContext& c, Options& o, Dataset& ds) {

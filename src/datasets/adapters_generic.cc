@@ -240,13 +240,7 @@ void FrameWindowAdapter(const AdapterContext& c, Options& o, Dataset& ds) {
   const int64_t r = o.Int("window", 0);
   o.Finish();
   RequireImages(ds, c, true, true);
-  ds.gt = GroundTruth();
-  ds.gt.positives = FrameWindow(ds.q_images.size(), ds.db_images.size(), r);
-  ds.gt.junk.assign(ds.q_images.size(), {});
-  ds.gt.rule = "frame-window";
-  ds.gt.radius = static_cast<double>(r);
-  ds.gt.radius_unit = "frames";
-  ds.gt.source = "natural order of the image names";
+  SetFrameWindow(ds, r);
 }
 
 }  // namespace
@@ -296,6 +290,16 @@ void RegisterGenericAdapters(std::vector<AdapterInfo>& r) {
   r.push_back({"index-pairs", "query i <-> database i in natural order (`check_stems`)", IndexPairsAdapter});
   r.push_back({"amstertime", "AmsterTime: old/ query i <-> new/ database i in natural order (`check_stems`)",
                IndexPairsAdapter});
+}
+
+void SetFrameWindow(Dataset& ds, int64_t r) {
+  ds.gt = GroundTruth();
+  ds.gt.positives = FrameWindow(ds.q_images.size(), ds.db_images.size(), r);
+  ds.gt.junk.assign(ds.q_images.size(), {});
+  ds.gt.rule = "frame-window";
+  ds.gt.radius = static_cast<double>(r);
+  ds.gt.radius_unit = "frames";
+  ds.gt.source = "natural order of the image names";
 }
 
 }  // namespace vpr

@@ -11,7 +11,7 @@ DEB_PACKAGES = build-essential cmake pkg-config libeigen3-dev libhdf5-dev hdf5-t
   googletest libgtest-dev libopenblas-dev libmatio-dev libcli11-dev nlohmann-json3-dev libfmt-dev \
   libfaiss-dev libflann-dev libqhull-dev zlib1g-dev gnuplot-nox
 
-.PHONY: all deps configure build test demo bench sanitize clean
+.PHONY: all deps configure build harness test demo bench sanitize clean
 
 all: build
 
@@ -33,13 +33,17 @@ configure: deps
 build: configure
 	cmake --build $(BUILD) -j$(JOBS)
 
+# Only the vprbench program (what `make demo` needs).
+harness: configure
+	cmake --build $(BUILD) -j$(JOBS) --target vprbench
+
 # The whole GoogleTest suite through ctest.
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j$(JOBS)
 
 # Synthesise a small dataset in the original SegVLAD layout, run the demo experiment on it, print the
 # Recall@K table and write the plots.
-demo: build
+demo: harness
 	$(VPRBENCH) synth --preset tiny --out $(DEMO_OUT)/data
 	$(VPRBENCH) run experiments/demo.yaml --data-root $(DEMO_OUT)/data --out $(DEMO_OUT)/results
 	$(VPRBENCH) report $(DEMO_OUT)/results --out $(DEMO_OUT)/report --plot both

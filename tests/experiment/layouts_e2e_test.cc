@@ -75,7 +75,9 @@ TEST_P(LayoutEndToEnd, RunsByNameWithADataRoot) {
   EXPECT_EQ(out.recall.denominator, ds.queries_without_positives == "all"
                                          ? static_cast<int64_t>(ds.q_images.size())
                                          : static_cast<int64_t>(ds.gt.num_with_positives()));
-  if (ds.evaluation == "revisitop") EXPECT_TRUE(out.result.contains("map"));
+  if (ds.evaluation == "revisitop") {
+    EXPECT_TRUE(out.result.contains("map"));
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(AllDatasets, LayoutEndToEnd, ::testing::ValuesIn(test::LayoutDatasets()),

@@ -33,7 +33,11 @@ Dataset FixtureDataset() {
   ds.image_height = fx.image_h;
   ds.sam_width = fx.sam_w;
   ds.sam_height = fx.sam_h;
-  ds.caches["dinov2_vitg14"] = {fx.db_masks, fx.q_masks, fx.db_features, fx.q_features, "ift_dino"};
+  CacheFiles& c = ds.caches["dinov2_vitg14"];
+  c.db_masks = fx.db_masks;
+  c.q_masks = fx.q_masks;
+  c.db_features = fx.db_features;
+  c.q_features = fx.q_features;
   return ds;
 }
 

@@ -71,8 +71,11 @@ Tiny MakeTiny(size_t n = 6) {
   t.ds.image_height = kImgH;
   t.ds.sam_width = kSamW;
   t.ds.sam_height = kSamH;
-  t.ds.caches["dinov2_vitg14"] = {t.dir / "db_masks.h5", t.dir / "q_masks.h5", t.dir / "db_dino.h5",
-                                  t.dir / "q_dino.h5", "ift_dino"};
+  CacheFiles& c = t.ds.caches["dinov2_vitg14"];
+  c.db_masks = t.dir / "db_masks.h5";
+  c.q_masks = t.dir / "q_masks.h5";
+  c.db_features = t.dir / "db_dino.h5";
+  c.q_features = t.dir / "q_dino.h5";
   t.cfg.vocabulary = (t.dir / "c_centers.pt").string();
   t.cfg.regions.order = 1;
   t.cfg.pca.components = 4;

@@ -1,4 +1,5 @@
 #include "aggregate/pca.h"
+#include "util/blas.h"
 
 #include <cblas.h>
 
@@ -33,16 +34,7 @@ namespace vpr {
 namespace {
 
 // OpenBLAS' thread count is process-wide: set it for the duration of one call and restore it.
-class BlasThreads {
- public:
-  explicit BlasThreads(int threads) : previous_(openblas_get_num_threads()) { openblas_set_num_threads(threads); }
-  ~BlasThreads() { openblas_set_num_threads(previous_); }
-  BlasThreads(const BlasThreads&) = delete;
-  BlasThreads& operator=(const BlasThreads&) = delete;
-
- private:
-  int previous_;
-};
+// BLAS thread scopes: util/blas.h ScopedBlasThreads (serialised, skipped when unchanged).
 
 int ToInt(int64_t v, const char* what) {
   if (v > std::numeric_limits<int>::max()) Throw("PCA: {} = {} exceeds the 32-bit BLAS/LAPACK index range", what, v);
@@ -107,7 +99,7 @@ inline void Gemm(CBLAS_TRANSPOSE ta, CBLAS_TRANSPOSE tb, int64_t m, int64_t n, i
 // Column-major C (m x n) = alpha op(A) op(B) + beta C with the rows of C cut into fixed blocks, each computed
 // by one single-threaded BLAS call on one of our workers. OpenBLAS' own threading changes its blocking with
 // the thread count (measured: sgemm results differ in the last bits between 1 and 2 threads), this does not.
-// Callers hold a BlasThreads(1) guard.
+// Callers hold a ScopedBlasThreads(1) guard.
 template <typename T>
 void DetGemm(CBLAS_TRANSPOSE ta, CBLAS_TRANSPOSE tb, int64_t m, int64_t n, int64_t k, T alpha, const T* a,
              int64_t lda, const T* b, int64_t ldb, T beta, T* c, int64_t ldc, int threads, int64_t block = 1024) {
@@ -535,7 +527,7 @@ void PcaProjector::ApplyImpl(const T* x, int64_t n, float* out, bool l2_normaliz
   // Fixed row blocks, one single-threaded GEMM each, bound the temporary memory and make the output
   // independent of the thread count (see DetGemm).
   const int64_t bh = 256;
-  BlasThreads blas(1);
+  ScopedBlasThreads blas(1);
   ForChunks(n, bh, threads_, [&](int64_t, int64_t i0, int64_t i1) {
     const int64_t h = i1 - i0;
     if (precision_ == PcaPrecision::kFloat64) {
@@ -633,7 +625,7 @@ PcaModel FitPca(float* X, int64_t n, int64_t d, const PcaFitOptions& o, PcaFitRe
   const int threads = ResolveThreads(o.threads);
   // BLAS and LAPACK run single-threaded; parallelism comes from our fixed partitions (DetGemm, ForChunks), so
   // the model is bitwise the same at any thread count.
-  BlasThreads blas(1);
+  ScopedBlasThreads blas(1);
   PcaFitReport local;
   PcaFitReport& rep = report ? *report : local;
   rep = PcaFitReport{};

@@ -30,6 +30,9 @@ void NormalizeRowsD(double* x, int64_t rows, int64_t cols, double eps) {
 }
 
 Vocabulary Vocabulary::FromCenters(std::vector<float> centers, int num_clusters, int dim, fs::path source) {
+  if (num_clusters < 1 || dim < 1)
+    ThrowInput("vocabulary '{}' is [{}, {}]: it needs at least one centre of at least one dimension", source.string(),
+               num_clusters, dim);
   VPR_CHECK(centers.size() == static_cast<size_t>(num_clusters) * dim, "vocabulary buffer has {} values, expected {}x{}",
             centers.size(), num_clusters, dim);
   Vocabulary v;

@@ -41,8 +41,9 @@ DescriptorPartWriter::DescriptorPartWriter(fs::path dir, std::string prefix, int
   pending_.dim = dim;
 }
 
-void DescriptorPartWriter::Add(const float* rows, int64_t n) {
-  pending_.Append(rows, n);
+void DescriptorPartWriter::Add(const float* rows, int64_t n) { pending_.Append(rows, n); }
+
+void DescriptorPartWriter::FlushIfFull() {
   if (static_cast<int64_t>(pending_.data.size() * sizeof(float)) >= part_bytes_) Flush();
 }
 
@@ -87,6 +88,12 @@ int64_t LoadDescriptorParts(const fs::path& dir, const std::string& prefix, int 
     }
     std::vector<int64_t> offs(h.num_images + 1);
     std::memcpy(offs.data(), bytes.data() + sizeof(h), offs.size() * sizeof(int64_t));
+    bool offsets_ok = offs.front() == 0 && offs.back() == h.num_rows;
+    for (size_t i = 1; i < offs.size() && offsets_ok; ++i) offsets_ok = offs[i] >= offs[i - 1];
+    if (!offsets_ok) {
+      LogWarn("ignoring unusable artefact '{}' (bad offsets; it will be recomputed)", p.string());
+      break;
+    }
     const float* rows = reinterpret_cast<const float*>(bytes.data() + sizeof(h) + offs.size() * sizeof(int64_t));
     for (int64_t i = 0; i < h.num_images; ++i) out->Append(rows + offs[i] * dim, offs[i + 1] - offs[i]);
     next += h.num_images;

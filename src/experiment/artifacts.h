@@ -22,12 +22,15 @@ struct SplitDescriptors {
   std::vector<int64_t> ImageOfSegment() const;
 };
 
-// Writes `prefix-NNNNN.bin` parts of whole images into `dir`; flushes when a part holds `part_bytes`.
+// Writes `prefix-NNNNN.bin` parts of whole images into `dir`. The caller decides where parts may end
+// (FlushIfFull at its group boundaries), so that a resumed run restarts at a boundary and groups the same
+// images as a fresh run.
 class DescriptorPartWriter {
  public:
   DescriptorPartWriter(fs::path dir, std::string prefix, int dim, int64_t first_image, int64_t part_bytes);
-  void Add(const float* rows, int64_t n);
-  void Flush();  // writes the pending images (if any) as one part
+  void Add(const float* rows, int64_t n);  // one image with n rows
+  void FlushIfFull();                      // writes a part when the pending images hold >= part_bytes
+  void Flush();                            // writes the pending images (if any) as one part
  private:
   fs::path dir_;
   std::string prefix_;

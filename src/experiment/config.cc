@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <set>
 
+#include "search/index.h"
 #include "util/error.h"
 #include "util/strings.h"
 
@@ -10,6 +11,8 @@ namespace vpr {
 
 void RegionsConfig::Check() const {
   if (source != "sam" && source != "global") ThrowConfig("regions.source: '{}' is not one of sam, global", source);
+  if (source == "global" && order != 0)
+    ThrowConfig("regions.order: {} has no meaning with regions.source = global (one region, no neighbours): use 0", order);
   if (order < 0 || order > 16) ThrowConfig("regions.order: {} must be in [0, 16]", order);
   if (small_image_rule != "code" && small_image_rule != "corrected")
     ThrowConfig("regions.small_image_rule: '{}' is not one of code, corrected", small_image_rule);
@@ -50,6 +53,11 @@ void PipelineConfig::Check() const {
   index.Check();
   ranking.Check();
   eval.Check();
+  try {
+    (void)MakeIndex(index.spec, 8);  // parse the spec now, not after hours of descriptors
+  } catch (const ConfigError& e) {
+    ThrowConfig("index.spec: {}", e.what());
+  }
   if (ranking.segments_per_query > index.search_k)
     ThrowConfig("ranking.segments_per_query = {} exceeds index.search_k = {}", ranking.segments_per_query,
                 index.search_k);
@@ -82,8 +90,11 @@ std::string PipelineConfig::DescriptorKey() const {
 }
 
 std::string PipelineConfig::PcaKey() const {
+  // The fit does not depend on the transform's precision.
+  PcaConfig fit = pca;
+  fit.precision = "float64";
   return fmt::format("{}|vocab={}|regions={}|order={}|small={}|agg={}|pcafit={}", backbone, VocabToken(vocabulary),
-                     regions.source, regions.order, regions.small_image_rule, aggregation, PcaToken(pca));
+                     regions.source, regions.order, regions.small_image_rule, aggregation, PcaToken(fit));
 }
 
 std::string PipelineConfig::CanonicalString() const {
@@ -197,6 +208,10 @@ PipelineConfig PipelineConfig::FromYaml(const YAML::Node& node) {
   if (const auto n = node["regions"]) {
     RejectUnknown(n, "regions", {"source", "order", "small_image_rule"});
     Read(n, "source", c.regions.source, "regions");
+    if (c.regions.source == "global") {
+      c.regions.order = 0;
+      c.pca.enabled = false;
+    }
     Read(n, "order", c.regions.order, "regions");
     Read(n, "small_image_rule", c.regions.small_image_rule, "regions");
   }
@@ -235,6 +250,25 @@ PipelineConfig PipelineConfig::FromYaml(const YAML::Node& node) {
   }
   c.Check();
   return c;
+}
+
+nlohmann::ordered_json PipelineConfig::ToJson() const {
+  nlohmann::ordered_json j;
+  j["backbone"] = backbone;
+  j["vocabulary"] = vocabulary;
+  j["regions"] = {{"source", regions.source}, {"order", regions.order}, {"small_image_rule", regions.small_image_rule}};
+  j["aggregation"] = aggregation;
+  j["pca"] = {{"enabled", pca.enabled},     {"components", pca.components}, {"whiten", pca.whiten},
+              {"model", pca.model},         {"seed", pca.seed},             {"max_samples", pca.max_samples},
+              {"solver", pca.solver},       {"precision", pca.precision}};
+  j["index"] = {{"spec", index.spec}, {"search_k", index.search_k}};
+  j["ranking"] = {{"method", ranking.method},
+                  {"normalization", ranking.normalization},
+                  {"segments_per_query", ranking.segments_per_query},
+                  {"top_k", ranking.top_k},
+                  {"ties", ranking.ties}};
+  j["eval"] = {{"recall_at", eval.recall_at}, {"queries_without_positives", eval.queries_without_positives}};
+  return j;
 }
 
 YAML::Node PipelineConfig::ToYaml() const {

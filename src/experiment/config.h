@@ -5,6 +5,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -63,8 +65,11 @@ struct PipelineConfig {
   std::string DescriptorKey() const;
   std::string PcaKey() const;
 
-  static PipelineConfig FromYaml(const YAML::Node& node);  // unknown keys are errors naming them
+  // Unknown keys are errors naming them. Defaults that depend on other keys: with regions.source = global
+  // (AnyLoc), regions.order defaults to 0 and pca.enabled to false (SPEC 2.1: "no PCA by default").
+  static PipelineConfig FromYaml(const YAML::Node& node);
   YAML::Node ToYaml() const;
+  nlohmann::ordered_json ToJson() const;  // the same keys, typed
 };
 
 // The ranking's top_k follows the largest Recall@K requested unless set explicitly.

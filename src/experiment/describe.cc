@@ -27,6 +27,10 @@ RegionSet ImageDescriber::Regions(const ImageMasks& masks, ImageDescription* kee
     return all;
   }
   RegionSet base = grid_->MasksToGrid(masks);
+  // SAM never writes an empty mask; one would give a zero VLAD (an arbitrary descriptor after PCA).
+  for (int s = 0; s < base.rows(); ++s)
+    if (base.RowCount(s) == 0)
+      ThrowInput("mask {} (key '{}') of image '{}' is empty: it covers no pixel", s, masks.keys[s], masks.image);
   if (config_.regions.order == 0) {
     if (keep) keep->base = base;
     return base;

@@ -28,40 +28,66 @@ using Clock = std::chrono::steady_clock;
 double Seconds(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // Every listed image must be in both caches of its split; say which are missing, where.
-void CheckNames(const std::string& split, const std::vector<std::string>& names, const MaskCache& masks,
+void CheckNames(const std::string& split, const std::vector<std::string>& names, const MaskCache* masks,
                 const FeatureCache& features, const std::string& dataset) {
   if (names.empty()) ThrowInput("dataset '{}' has no {} images", dataset, split);
-  const std::vector<std::string> in_masks = masks.ImageNames(), in_features = features.ImageNames();
-  const std::set<std::string> m(in_masks.begin(), in_masks.end()), f(in_features.begin(), in_features.end());
-  auto report = [&](const std::set<std::string>& have, const fs::path& file, const char* kind, const fs::path& other) {
+  std::set<std::string> m, f;
+  if (masks)
+    for (auto& n : masks->ImageNames()) m.insert(std::move(n));
+  for (auto& n : features.ImageNames()) f.insert(std::move(n));
+  auto report = [&](const std::set<std::string>& have, const fs::path& file, const char* kind,
+                    const std::set<std::string>* other_names, const fs::path& other) {
     std::vector<std::string> missing;
     for (const auto& n : names)
       if (!have.count(n)) missing.push_back(n);
     if (missing.empty()) return;
     std::vector<std::string> shown(missing.begin(), missing.begin() + std::min<size_t>(missing.size(), 5));
-    const bool in_other = (kind[0] == 'm' ? f : m).count(missing[0]) > 0;
+    const bool in_other = other_names && other_names->count(missing[0]) > 0;
     ThrowInput("dataset '{}': {} of {} {} images are missing from the {} cache '{}' (first: '{}'{}){}", dataset,
                missing.size(), names.size(), split, kind, file.string(), Join(shown, "', '"),
                missing.size() > 5 ? ", ..." : "",
                in_other ? fmt::format("; '{}' is present in '{}'", missing[0], other.string()) : "");
   };
-  report(m, masks.path(), "masks", features.path());
-  report(f, features.path(), "features", masks.path());
+  if (masks) report(m, masks->path(), "masks", &f, features.path());
+  report(f, features.path(), "features", masks ? &m : nullptr, masks ? masks->path() : fs::path());
 }
 
 std::string FileStamp(const fs::path& p) {
   std::error_code ec;
   const auto size = fs::file_size(p, ec);
   const auto t = fs::last_write_time(p, ec).time_since_epoch().count();
-  return fmt::format("{}:{}:{}", fs::absolute(p).string(), size, t);
+  // weakly_canonical: "root/./out/x.h5" and "root/out/x.h5" are the same file.
+  return fmt::format("{}:{}:{}", fs::weakly_canonical(fs::absolute(p), ec).string(), size, t);
 }
 
-// What the artefacts depend on besides the configuration: the image lists and the cache files.
-std::string DatasetIdentity(const Dataset& ds, const CacheFiles& files, const fs::path& vocab) {
-  return fmt::format("{}|{}|{}|{}x{}|{}x{}|{}|{}|{}|{}|{}", ds.name, HexKey(Join(ds.db_images, "\n")),
-                     HexKey(Join(ds.q_images, "\n")), ds.image_width, ds.image_height, ds.sam_width, ds.sam_height,
-                     FileStamp(files.db_masks), FileStamp(files.q_masks), FileStamp(files.db_features),
-                     FileStamp(files.q_features), FileStamp(vocab));
+// Bump when the artefact format or the descriptor arithmetic changes: old artefacts are then not reused.
+constexpr const char* kArtefactVersion = "artefacts-v1";
+
+// What the artefacts depend on besides the configuration: the image lists, the cache files, the vocabulary
+// and the PCA model file.
+std::string DatasetIdentity(const Dataset& ds, const CacheFiles& files, const fs::path& vocab, const fs::path& pca_model) {
+  return fmt::format("{}|{}|{}|{}|{}x{}|{}x{}|{}|{}|{}|{}|{}|{}", kArtefactVersion, ds.name,
+                     HexKey(Join(ds.db_images, "\n")), HexKey(Join(ds.q_images, "\n")), ds.image_width,
+                     ds.image_height, ds.sam_width, ds.sam_height, FileStamp(files.db_masks), FileStamp(files.q_masks),
+                     FileStamp(files.db_features), FileStamp(files.q_features), FileStamp(vocab),
+                     pca_model.empty() ? std::string("-") : FileStamp(pca_model));
+}
+
+std::string GroundTruthKey(const Dataset& ds) {
+  std::string s = fmt::format("{}|{}|{}|{}|", ds.gt.rule, ds.gt.radius, ds.queries_without_positives, ds.evaluation);
+  for (size_t q = 0; q < ds.gt.positives.size(); ++q) {
+    s += fmt::format("{};", fmt::join(ds.gt.positives[q], ","));
+    if (q < ds.gt.junk.size() && !ds.gt.junk[q].empty()) s += fmt::format("j{};", fmt::join(ds.gt.junk[q], ","));
+  }
+  return HexKey(s);
+}
+
+fs::path ResolvedVocabulary(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx) {
+  const std::string& v = cfg.vocabulary;
+  if (v != "domain" && v != "map" && fs::path(v).is_relative() &&
+      (v.find('/') != std::string::npos || EndsWith(v, ".pt")))
+    return ResolveDatasetPath(v, ds);
+  return ResolveVocabulary(ds, v, cfg.backbone, ctx);
 }
 
 struct SplitInput {
@@ -111,7 +137,12 @@ SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const Im
   std::optional<DescriptorPartWriter> writer;
   if (!dir.empty()) writer.emplace(dir, prefix, out.dim, done, part_bytes);
   Progress progress(fmt::format("{} descriptors", in.split), static_cast<size_t>(n - done));
-  const size_t groups = (static_cast<size_t>(n - done) + kGroup - 1) / kGroup;
+  // Groups are aligned to absolute multiples of kGroup (a resumed run groups images as a fresh run does;
+  // parts end only at group boundaries), so the PCA products and hence the descriptors are the same.
+  std::vector<size_t> starts;
+  for (size_t i = static_cast<size_t>(done); i < static_cast<size_t>(n); i = (i / kGroup + 1) * kGroup) starts.push_back(i);
+  starts.push_back(static_cast<size_t>(n));
+  const size_t groups = starts.size() - 1;
   const size_t window = static_cast<size_t>(threads) + 1;
   std::vector<std::vector<ImageDescription>> slots(window);
   const bool global = cfg.regions.source == "global";
@@ -120,8 +151,7 @@ SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const Im
       [&](size_t g, int) {
         auto& slot = slots[g % window];
         slot.clear();
-        const size_t first = static_cast<size_t>(done) + g * kGroup, last = std::min(first + kGroup, static_cast<size_t>(n));
-        for (size_t i = first; i < last; ++i) slot.push_back(DescribeOne(in, i, ds, d, vocab, global));
+        for (size_t i = starts[g]; i < starts[g + 1]; ++i) slot.push_back(DescribeOne(in, i, ds, d, vocab, global));
         std::vector<ImageDescription*> ptrs;
         for (auto& r : slot) ptrs.push_back(&r);
         d.Project(ptrs);
@@ -130,7 +160,7 @@ SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const Im
         auto& slot = slots[g % window];
         for (size_t j = 0; j < slot.size(); ++j) {
           ImageDescription& r = slot[j];
-          const size_t i = static_cast<size_t>(done) + g * kGroup + j;
+          const size_t i = starts[g] + j;
           if (r.num_segments == 0 && !global)
             LogWarn("dataset '{}': {} image '{}' has zero masks in '{}': it yields no segments{}", ds.name, in.split,
                     (*in.names)[i], in.masks->path().string(),
@@ -139,6 +169,7 @@ SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const Im
           if (writer) writer->Add(r.descriptors.data(), r.num_segments);
           progress.Tick();
         }
+        if (writer) writer->FlushIfFull();
         slot.clear();
       });
   if (writer) writer->Flush();
@@ -155,7 +186,7 @@ std::vector<float> SamplePcaTraining(const SplitInput& in, const Dataset& ds, co
                                      int64_t* n_samples, double* ratio_out) {
   const int64_t n = static_cast<int64_t>(in.names->size());
   int64_t total = 0;
-  for (const auto& name : *in.names) total += cfg.regions.source == "global" ? 1 : in.masks->CountMasks(name);
+  for (const auto& name : *in.names) total += in.masks ? in.masks->CountMasks(name) : 1;
   if (total == 0) ThrowInput("dataset '{}': the database has no segments to fit a PCA on", ds.name);
   const double ratio = std::min(1.0, static_cast<double>(cfg.pca.max_samples) / static_cast<double>(total));
   *ratio_out = ratio;
@@ -168,6 +199,8 @@ std::vector<float> SamplePcaTraining(const SplitInput& in, const Dataset& ds, co
   std::atomic<bool> stop{false};
   const size_t window = static_cast<size_t>(2 * threads);
   std::vector<std::vector<float>> slots(window);
+  // Exact bound: with ratio < 1 the per-image int(S * ratio) sum to at most max_samples.
+  X.reserve(static_cast<size_t>(std::min(total, cfg.pca.max_samples)) * dim);
   Progress progress("PCA training descriptors", static_cast<size_t>(n));
   OrderedParallel(
       static_cast<size_t>(n), threads, window,
@@ -203,58 +236,42 @@ std::vector<float> SamplePcaTraining(const SplitInput& in, const Dataset& ds, co
   return X;
 }
 
-nlohmann::ordered_json YamlToJson(const YAML::Node& n) {
-  if (n.IsMap()) {
-    nlohmann::ordered_json j = nlohmann::ordered_json::object();
-    for (const auto& kv : n) j[kv.first.as<std::string>()] = YamlToJson(kv.second);
-    return j;
-  }
-  if (n.IsSequence()) {
-    nlohmann::ordered_json j = nlohmann::ordered_json::array();
-    for (const auto& v : n) j.push_back(YamlToJson(v));
-    return j;
-  }
-  if (n.IsNull()) return nullptr;
-  const std::string s = n.as<std::string>();
-  if (s == "true") return true;
-  if (s == "false") return false;
-  try {
-    size_t pos = 0;
-    const long long v = std::stoll(s, &pos);
-    if (pos == s.size()) return v;
-    const double d = std::stod(s, &pos);
-    if (pos == s.size()) return d;
-  } catch (...) {
-  }
-  return s;
-}
+}  // namespace
 
-fs::path ResolvePath(const fs::path& p, const Dataset& ds) {
+fs::path ResolveDatasetPath(const fs::path& p, const Dataset& ds) {
   if (p.is_absolute() || ds.root.empty()) return p;
-  std::error_code ec;
-  if (fs::exists(p, ec)) return p;
   return ds.root / p;
 }
 
-}  // namespace
+std::string RunIdentity(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx) {
+  const CacheFiles& files = ds.Caches(cfg.backbone);
+  const fs::path model = cfg.pca.enabled && !cfg.pca.model.empty() ? ResolveDatasetPath(cfg.pca.model, ds) : fs::path();
+  return HexKey(DatasetIdentity(ds, files, ResolvedVocabulary(ds, cfg, ctx), model) + "#" + GroundTruthKey(ds) + "#" +
+                cfg.CanonicalString());
+}
 
 RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx, const RunOptions& opt) {
   cfg.Check();
   const auto t_total = Clock::now();
   const int threads = ResolveThreads(opt.threads);
-  TakeWarnings();  // start a fresh warning list for this run
   nlohmann::ordered_json times = nlohmann::ordered_json::object();
+  const bool global = cfg.regions.source == "global";
 
   const CacheFiles& files = ds.Caches(cfg.backbone);
   auto t0 = Clock::now();
-  const MaskCache dbm(files.db_masks), qm(files.q_masks);
+  // The global (AnyLoc) baseline reads no masks: their caches need not exist.
+  std::optional<MaskCache> dbm, qm;
+  if (!global) {
+    dbm.emplace(files.db_masks);
+    qm.emplace(files.q_masks);
+  }
   const FeatureCache dbf(files.db_features, files.features_dataset), qf(files.q_features, files.features_dataset);
-  CheckNames("database", ds.db_images, dbm, dbf, ds.name);
-  CheckNames("query", ds.q_images, qm, qf, ds.name);
+  CheckNames("database", ds.db_images, dbm ? &*dbm : nullptr, dbf, ds.name);
+  CheckNames("query", ds.q_images, qm ? &*qm : nullptr, qf, ds.name);
   if (ds.gt.num_queries() != ds.q_images.size())
     ThrowInput("dataset '{}': the ground truth has {} queries but there are {} query images", ds.name,
                ds.gt.num_queries(), ds.q_images.size());
-  const fs::path vocab_path = ResolveVocabulary(ds, cfg.vocabulary, cfg.backbone, ctx);
+  const fs::path vocab_path = ResolvedVocabulary(ds, cfg, ctx);
   const Vocabulary vocab = Vocabulary::Load(vocab_path);
   const GridMapping grid(ds.image_width, ds.image_height, ds.sam_width, ds.sam_height);
   // Pre-flight on the first image of each split: wrong sizes fail now, not after an hour of descriptors.
@@ -269,15 +286,19 @@ RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const Datase
                  ds.name, first, f->path().string(), h, w, ds.image_width, ds.image_height, grid.grid_h(),
                  grid.grid_w());
   }
+  const fs::path pca_model =
+      cfg.pca.enabled && !cfg.pca.model.empty() ? ResolveDatasetPath(cfg.pca.model, ds) : fs::path();
   times["open"] = Seconds(t0);
 
-  const std::string identity = DatasetIdentity(ds, files, vocab_path);
+  const std::string identity = DatasetIdentity(ds, files, vocab_path, pca_model);
   fs::path key_dir, pca_dir;
   if (!opt.work_dir.empty()) {
     key_dir = opt.work_dir / ds.name / HexKey(identity + "#" + cfg.DescriptorKey());
+    if (opt.fresh) fs::remove_all(key_dir);
     EnsureDir(key_dir);
     WriteFileAtomic(key_dir / "key.txt", identity + "\n" + cfg.DescriptorKey() + "\n");
     pca_dir = opt.work_dir / ds.name / ("pca-" + HexKey(identity + "#" + cfg.PcaKey()));
+    if (opt.fresh) fs::remove_all(pca_dir);
   }
 
   // BLAS runs single-threaded inside our per-image workers (see util/blas.h).
@@ -286,53 +307,63 @@ RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const Datase
   // ---- PCA (SPEC 1.4 / step 7) ----
   std::optional<PcaModel> pca;
   nlohmann::ordered_json pca_info = nullptr;
-  const SplitInput db_in{"database", &ds.db_images, &dbm, &dbf};
-  const SplitInput q_in{"query", &ds.q_images, &qm, &qf};
+  const SplitInput db_in{"database", &ds.db_images, dbm ? &*dbm : nullptr, &dbf};
+  const SplitInput q_in{"query", &ds.q_images, qm ? &*qm : nullptr, &qf};
   if (cfg.pca.enabled) {
     t0 = Clock::now();
-    if (!cfg.pca.model.empty()) {
-      const fs::path p = ResolvePath(cfg.pca.model, ds);
-      pca = PcaModel::FromSklearn(LoadSklearnPca(p));
-      pca_info = {{"source", "file"}, {"path", p.string()}, {"components", pca->n_components}};
-      if (pca->n_components != cfg.pca.components)
-        LogWarn("PCA model '{}' has {} components; pca.components = {} is ignored", p.string(), pca->n_components,
-                cfg.pca.components);
-      times["pca_load"] = Seconds(t0);
-    } else if (!pca_dir.empty() && fs::exists(pca_dir / "pca.pkl")) {
-      pca = PcaModel::FromSklearn(LoadSklearnPca(pca_dir / "pca.pkl"));
-      pca_info = nlohmann::ordered_json::parse(ReadFile(pca_dir / "pca.json"));
-      pca_info["reused"] = true;
-      LogInfo("reusing the PCA fitted earlier ({})", (pca_dir / "pca.pkl").string());
+    if (!pca_model.empty()) {
+      pca = PcaModel::FromSklearn(LoadSklearnPca(pca_model));
+      // The configuration string must describe the model that is applied.
+      if (pca->n_components != cfg.pca.components || pca->whiten != cfg.pca.whiten)
+        ThrowConfig("pca.model '{}' has {} components, whiten={}; set pca.components: {} and pca.whiten: {} to apply it",
+                    pca_model.string(), pca->n_components, pca->whiten, pca->n_components, pca->whiten);
+      pca_info = {{"source", "file"}, {"path", pca_model.string()}, {"components", pca->n_components}};
       times["pca_load"] = Seconds(t0);
     } else {
-      int64_t n_samples = 0;
-      double ratio = 1.0;
-      std::vector<float> X = SamplePcaTraining(db_in, ds, cfg, grid, vocab, threads, &n_samples, &ratio);
-      const double t_sample = Seconds(t0);
-      const auto t1 = Clock::now();
-      PcaFitOptions fo;
-      fo.n_components = cfg.pca.components;
-      fo.whiten = cfg.pca.whiten;
-      fo.solver = cfg.pca.solver;
-      fo.seed = cfg.pca.seed;
-      fo.threads = threads;
-      PcaFitReport report;
-      {
-        const ScopedBlasThreads blas_all(threads);  // one big fit: let BLAS use every core
-        pca = FitPca(X.data(), n_samples, vocab.num_clusters * vocab.dim, fo, &report);
+      // A fitted PCA is reused when both of its files are there and readable (pca.json is written first).
+      if (!pca_dir.empty() && fs::exists(pca_dir / "pca.pkl") && fs::exists(pca_dir / "pca.json")) {
+        try {
+          pca_info = nlohmann::ordered_json::parse(ReadFile(pca_dir / "pca.json"));
+          pca = PcaModel::FromSklearn(LoadSklearnPca(pca_dir / "pca.pkl"));
+          pca_info["reused"] = true;
+          pca_info["path"] = (pca_dir / "pca.pkl").string();
+          LogInfo("reusing the PCA fitted earlier ({})", (pca_dir / "pca.pkl").string());
+          times["pca_load"] = Seconds(t0);
+        } catch (const std::exception& e) {
+          LogWarn("the PCA artefact in '{}' is unusable ({}); fitting again", pca_dir.string(), e.what());
+          pca.reset();
+        }
       }
-      X = std::vector<float>();
-      const double t_fit = Seconds(t1);
-      pca_info = {{"source", "fit"},          {"samples", n_samples},       {"sampling_ratio", ratio},
-                  {"seed", cfg.pca.seed},     {"solver", report.solver},    {"components", pca->n_components},
-                  {"sample_seconds", t_sample}, {"fit_seconds", t_fit}};
-      if (!pca_dir.empty()) {
-        SaveSklearnPca(pca_dir / "pca.pkl", pca->ToSklearn());
-        WriteFileAtomic(pca_dir / "pca.json", pca_info.dump(2));
-        pca_info["path"] = (pca_dir / "pca.pkl").string();
+      if (!pca) {
+        int64_t n_samples = 0;
+        double ratio = 1.0;
+        std::vector<float> X = SamplePcaTraining(db_in, ds, cfg, grid, vocab, threads, &n_samples, &ratio);
+        const double t_sample = Seconds(t0);
+        const auto t1 = Clock::now();
+        PcaFitOptions fo;
+        fo.n_components = cfg.pca.components;
+        fo.whiten = cfg.pca.whiten;
+        fo.solver = cfg.pca.solver;
+        fo.seed = cfg.pca.seed;
+        fo.threads = threads;
+        PcaFitReport report;
+        {
+          const ScopedBlasThreads blas_all(threads);  // one big fit: the solver blocks its products itself
+          pca = FitPca(X.data(), n_samples, vocab.num_clusters * vocab.dim, fo, &report);
+        }
+        X = std::vector<float>();
+        const double t_fit = Seconds(t1);
+        pca_info = {{"source", "fit"},          {"samples", n_samples},       {"sampling_ratio", ratio},
+                    {"seed", cfg.pca.seed},     {"solver", report.solver},    {"components", pca->n_components},
+                    {"sample_seconds", t_sample}, {"fit_seconds", t_fit}};
+        if (!pca_dir.empty()) {
+          WriteFileAtomic(pca_dir / "pca.json", pca_info.dump(2));
+          SaveSklearnPca(pca_dir / "pca.pkl", pca->ToSklearn());
+          pca_info["path"] = (pca_dir / "pca.pkl").string();
+        }
+        times["pca_sample"] = t_sample;
+        times["pca_fit"] = t_fit;
       }
-      times["pca_sample"] = t_sample;
-      times["pca_fit"] = t_fit;
     }
   }
 
@@ -351,22 +382,39 @@ RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const Datase
   t0 = Clock::now();
   std::unique_ptr<Index> index = MakeIndex(cfg.index.spec, out.db.dim, threads);
   index->Add(out.db.data.data(), out.db.segments());
+  if (!opt.keep_descriptors) out.db.data = std::vector<float>();  // the index holds its own copy
   times["index_build"] = Seconds(t0);
   const int k = cfg.index.search_k;
   out.matches.rows = out.q.segments();
   out.matches.k = k;
-  const fs::path match_file =
-      key_dir.empty() ? fs::path() : key_dir / fmt::format("matches-{}.bin", HexKey(index->name() + fmt::format(":k{}", k)));
+  const std::string match_key = HexKey(index->name() + fmt::format(":k{}", k));
+  const fs::path match_file = key_dir.empty() ? fs::path() : key_dir / fmt::format("matches-{}.bin", match_key);
+  const fs::path match_time = key_dir.empty() ? fs::path() : key_dir / fmt::format("matches-{}.json", match_key);
   t0 = Clock::now();
-  if (match_file.empty() || !LoadMatches(match_file, out.matches.rows, k, &out.matches.labels, &out.matches.distances)) {
+  double search_seconds = 0;
+  bool search_reused = false;
+  if (!match_file.empty() && fs::exists(match_time) &&
+      LoadMatches(match_file, out.matches.rows, k, &out.matches.labels, &out.matches.distances)) {
+    try {
+      search_seconds = nlohmann::ordered_json::parse(ReadFile(match_time)).at("search_seconds").get<double>();
+      search_reused = true;
+    } catch (const std::exception&) {
+    }
+  }
+  if (!search_reused) {
     SearchResult sr = index->Search(out.q.data.data(), out.q.segments(), k);
     out.matches.labels = std::move(sr.labels);
     out.matches.distances = std::move(sr.distances);
-    if (!match_file.empty()) SaveMatches(match_file, out.matches.rows, k, out.matches.labels, out.matches.distances);
-    times["search"] = Seconds(t0);
-  } else {
-    times["search_reused"] = Seconds(t0);
+    search_seconds = Seconds(t0);
+    if (!match_file.empty()) {
+      SaveMatches(match_file, out.matches.rows, k, out.matches.labels, out.matches.distances);
+      WriteFileAtomic(match_time, nlohmann::ordered_json{{"search_seconds", search_seconds}}.dump() + "\n");
+    }
   }
+  // The search time of the run that computed the matches (also when they were reused from the artefacts).
+  times["search"] = search_seconds;
+  if (search_reused) times["search_reused"] = true;
+  if (!opt.keep_descriptors) out.q.data = std::vector<float>();
 
   // ---- ranking (step 9) and Recall@K (step 10) ----
   t0 = Clock::now();
@@ -389,12 +437,25 @@ RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const Datase
       std::erase_if(ranked[q], [&](int64_t i) { return std::find(junk.begin(), junk.end(), i) != junk.end(); });
     }
   out.recall = ComputeRecall(ranked, ds.gt.positives, rec);
+  if (out.recall.denominator == 0)
+    LogWarn("dataset '{}': no query counts for Recall@K (all {} queries lack positives and the convention is '{}'); "
+            "the recall values are 0 by definition", ds.name, out.recall.num_queries, rec.queries_without_positives);
   nlohmann::ordered_json revisitop_json = nullptr;
   if (revisitop) {
+    // revisitop's compute_map ranks every database image: images that no query segment retrieved follow the
+    // retrieved ones in ascending index order (tied at score 0).
+    std::vector<std::vector<int64_t>> full = out.ranking.images;
+    std::vector<char> seen(ds.db_images.size());
+    for (auto& r : full) {
+      std::fill(seen.begin(), seen.end(), 0);
+      for (int64_t i : r) seen[i] = 1;
+      for (size_t i = 0; i < seen.size(); ++i)
+        if (!seen[i]) r.push_back(static_cast<int64_t>(i));
+    }
     revisitop_json = nlohmann::ordered_json::object();
+    revisitop_json["unretrieved"] = "appended in ascending database index";
     for (const auto protocol : {revisitop::Protocol::kEasy, revisitop::Protocol::kMedium, revisitop::Protocol::kHard}) {
-      const revisitop::ProtocolResult pr =
-          revisitop::Evaluate(out.ranking.images, ds.gt.labels, protocol, {1, 5, 10}, cfg.eval.recall_at);
+      const revisitop::ProtocolResult pr = revisitop::Evaluate(full, ds.gt.labels, protocol, {1, 5, 10}, cfg.eval.recall_at);
       nlohmann::ordered_json pj;
       pj["map"] = pr.map.map;
       for (size_t i = 0; i < pr.map.kappas.size(); ++i) pj["mp@" + std::to_string(pr.map.kappas[i])] = pr.map.mp[i];
@@ -409,6 +470,7 @@ RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const Datase
   nlohmann::ordered_json& j = out.result;
   j["vprbench_version"] = "0.1.0";
   j["config"] = cfg.CanonicalString();
+  j["run_id"] = HexKey(identity + "#" + GroundTruthKey(ds) + "#" + cfg.CanonicalString());
   j["config_id"] = HexKey(cfg.CanonicalString());
   j["dataset"] = {{"name", ds.name},
                   {"descriptor", ds.descriptor.string()},
@@ -429,7 +491,7 @@ RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const Datase
                     {"radius_unit", ds.gt.radius_unit},
                     {"source", ds.gt.source},
                     {"queries_with_positives", ds.gt.num_with_positives()}}}};
-  j["options"] = YamlToJson(cfg.ToYaml());
+  j["options"] = cfg.ToJson();
   j["seeds"] = {{"pca", cfg.pca.seed}};
   j["vocabulary"] = {{"path", vocab_path.string()}, {"clusters", vocab.num_clusters}, {"dim", vocab.dim}};
   j["pca"] = pca_info;
@@ -450,8 +512,7 @@ RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const Datase
   j["storage_bytes"] = index->StorageBytes();
   j["ranking"] = {{"sims_min", out.ranking.sims_min}, {"sims_max", out.ranking.sims_max}, {"top_k", ro.top_k}};
   j["time_s"] = times;
-  const double search_s = times.contains("search") ? times["search"].get<double>() : 0.0;
-  j["retrieval_ms_per_query"] = ds.q_images.empty() ? 0.0 : 1000.0 * search_s / ds.q_images.size();
+  j["retrieval_ms_per_query"] = ds.q_images.empty() ? 0.0 : 1000.0 * search_seconds / ds.q_images.size();
   j["threads"] = threads;
   j["warnings"] = TakeWarnings();
   j["predictions"] = out.ranking.images;

@@ -22,6 +22,8 @@ struct RunOptions {
   fs::path output;      // result JSON (empty: not written)
   int threads = 0;      // 0: ResolveThreads()
   int64_t part_bytes = 256ll << 20;  // descriptor artefact part size
+  bool fresh = false;   // recompute everything, overwriting artefacts in work_dir
+  bool keep_descriptors = true;  // keep RunOutput::db/q data (false frees them once the index holds them)
 };
 
 struct RunOutput {
@@ -34,6 +36,14 @@ struct RunOutput {
 
 RunOutput RunPipeline(const Dataset& dataset, const PipelineConfig& config, const DatasetContext& ctx,
                       const RunOptions& options);
+
+// Everything a result depends on: the canonical configuration, the image lists, the cache, vocabulary and
+// PCA files (path, size, mtime), the ground truth and the artefact format. Results carry it as "run_id"; a
+// stored result is reused only when its run_id matches.
+std::string RunIdentity(const Dataset& dataset, const PipelineConfig& config, const DatasetContext& ctx);
+
+// Relative paths in a pipeline configuration (vocabulary file, pca.model) are relative to the dataset root.
+fs::path ResolveDatasetPath(const fs::path& p, const Dataset& dataset);
 
 // The Recall@K table line the harness prints for a result.
 std::string FormatRecallLine(const nlohmann::ordered_json& result);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdlib>
+#include <map>
 #include <set>
 
 #include "experiment/config.h"
@@ -69,7 +70,8 @@ std::string RecallTable(const std::vector<CellResult>& cells) {
   for (const auto& c : cells) {
     const auto& r = c.result;
     out += "| " + c.label + " |";
-    for (const auto& k : ks) out += fmt::format(" {:.1f} |", 100.0 * r.at("recall").value(k, 0.0));
+    for (const auto& k : ks)
+      out += r.at("recall").contains(k) ? fmt::format(" {:.1f} |", 100.0 * r.at("recall").at(k).get<double>()) : " - |";
     out += fmt::format(" {} | {} | {:.3f} |\n", r.at("segments").at("database").get<int64_t>(),
                        FormatBytes(r.at("storage_bytes").get<double>()), r.at("retrieval_ms_per_query").get<double>());
   }
@@ -138,7 +140,9 @@ RunFileSummary RunConfigFile(const RunFileOptions& o) {
       ds_node = YAML::Node(p.string());
     }
   }
+  TakeWarnings();
   const Dataset ds = LoadDataset(ds_node, ctx);
+  const nlohmann::ordered_json dataset_warnings = TakeWarnings();  // recorded in every cell's result
   summary.dataset = ds.name;
 
   summary.out_dir = !o.out.empty()          ? fs::path(o.out)
@@ -146,10 +150,23 @@ RunFileSummary RunConfigFile(const RunFileOptions& o) {
                                     : fs::path("results") / summary.name;
   RunOptions ro;
   ro.work_dir = o.work_dir.empty() ? summary.out_dir / "work" : fs::path(o.work_dir);
-  ro.threads = o.threads > 0 ? o.threads : (doc["threads"] ? doc["threads"].as<int>() : 0);
+  ro.threads = o.threads;
+  if (ro.threads <= 0 && doc["threads"]) {
+    try {
+      ro.threads = doc["threads"].as<int>();
+    } catch (const YAML::Exception&) {
+      ThrowConfig("'{}': threads: '{}' is not an integer", config_path.string(), YAML::Dump(doc["threads"]));
+    }
+  }
+  ro.fresh = o.force;            // --force recomputes the artefacts too
+  ro.keep_descriptors = false;   // the index holds the database; nothing else needs the descriptors
 
-  YAML::Node base = doc["pipeline"] ? doc["pipeline"] : YAML::Node(YAML::NodeType::Map);
-  for (const auto& a : o.overrides) base = MergeYaml(base, ParseOverride(a));
+  const YAML::Node base = doc["pipeline"] ? doc["pipeline"] : YAML::Node(YAML::NodeType::Map);
+  // --set overrides win over both the base and the variants.
+  auto with_overrides = [&](YAML::Node n) {
+    for (const auto& a : o.overrides) n = MergeYaml(n, ParseOverride(a));
+    return n;
+  };
 
   struct Cell {
     std::string label;
@@ -166,7 +183,7 @@ RunFileSummary RunConfigFile(const RunFileOptions& o) {
       YAML::Node over = YAML::Clone(v);
       over.remove("label");
       try {
-        cells.push_back({label, PipelineConfig::FromYaml(MergeYaml(base, over))});
+        cells.push_back({label, PipelineConfig::FromYaml(with_overrides(MergeYaml(base, over)))});
       } catch (const ConfigError& e) {
         ThrowConfig("'{}', variant '{}': {}", config_path.string(), label, e.what());
       }
@@ -174,23 +191,39 @@ RunFileSummary RunConfigFile(const RunFileOptions& o) {
     }
   } else {
     try {
-      cells.push_back({summary.name, PipelineConfig::FromYaml(base)});
+      cells.push_back({summary.name, PipelineConfig::FromYaml(with_overrides(base))});
     } catch (const ConfigError& e) {
       ThrowConfig("'{}': {}", config_path.string(), e.what());
     }
   }
 
+  // Labels name the result files: they must stay distinct after slugging.
+  std::map<std::string, std::string> slugs;
+  for (const auto& c : cells) {
+    const auto [it, fresh] = slugs.emplace(Slug(c.label), c.label);
+    if (!fresh)
+      ThrowConfig("'{}': variants '{}' and '{}' would both write '{}.json'; give them distinct labels",
+                  config_path.string(), it->second, c.label, it->first);
+  }
+  for (const auto& l : o.only)
+    if (std::none_of(cells.begin(), cells.end(), [&](const Cell& c) { return c.label == l; })) {
+      std::vector<std::string> labels;
+      for (const auto& c : cells) labels.push_back(c.label);
+      ThrowConfig("--only '{}': no such variant in '{}' (labels: {})", l, config_path.string(), Join(labels, ", "));
+    }
   for (const auto& cell : cells) {
     if (!o.only.empty() && std::find(o.only.begin(), o.only.end(), cell.label) == o.only.end()) continue;
     CellResult r;
     r.label = cell.label;
     r.file = summary.out_dir / (Slug(cell.label) + ".json");
     const std::string canonical = cell.config.CanonicalString();
+    const std::string run_id = RunIdentity(ds, cell.config, ctx);
     std::error_code ec;
     if (!o.force && fs::exists(r.file, ec)) {
       try {
         auto prev = nlohmann::ordered_json::parse(ReadFile(r.file));
-        if (prev.value("config", "") == canonical && prev.at("dataset").value("name", "") == ds.name) {
+        // Same configuration, image lists, cache/vocabulary/PCA files and ground truth: nothing to recompute.
+        if (prev.value("run_id", "") == run_id) {
           LogInfo("{}: result exists ({}), not recomputed", cell.label, r.file.string());
           r.result = std::move(prev);
           r.reused = true;
@@ -204,11 +237,15 @@ RunFileSummary RunConfigFile(const RunFileOptions& o) {
     LogInfo("{}: {}", cell.label, canonical);
     RunOptions cro = ro;
     cro.output.clear();  // written below, with the label
+    TakeWarnings();      // this cell's warnings only (the dataset's are added below)
     RunOutput out = RunPipeline(ds, cell.config, ctx, cro);
     nlohmann::ordered_json j;
     j["label"] = cell.label;
     j["experiment"] = summary.name;
     for (auto& [k, v] : out.result.items()) j[k] = v;
+    nlohmann::ordered_json warnings = dataset_warnings;
+    for (const auto& w : j["warnings"]) warnings.push_back(w);
+    j["warnings"] = warnings;
     WriteFileAtomic(r.file, j.dump(1) + "\n");
     LogInfo("{}: {}", cell.label, FormatRecallLine(j));
     r.result = std::move(j);

@@ -350,6 +350,10 @@ std::string File::ReadStringAttribute(const std::string& obj_path, const std::st
   std::lock_guard<std::recursive_mutex> lock(Lock());
   Id a(H5Aopen_by_name(file_.get(), obj_path.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
   if (!a.valid()) Fail("attribute '" + name + "' not found on", obj_path);
+  {
+    Id space(H5Aget_space(a.get()), H5Sclose);
+    if (H5Sget_simple_extent_npoints(space.get()) != 1) Fail("attribute '" + name + "' is not a scalar on", obj_path);
+  }
   Id ftype(H5Aget_type(a.get()), H5Tclose);
   if (H5Tget_class(ftype.get()) != H5T_STRING) Fail("attribute '" + name + "' is not a string on", obj_path);
   if (H5Tis_variable_str(ftype.get()) > 0) {
@@ -372,6 +376,10 @@ double File::ReadDoubleAttribute(const std::string& obj_path, const std::string&
   std::lock_guard<std::recursive_mutex> lock(Lock());
   Id a(H5Aopen_by_name(file_.get(), obj_path.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
   if (!a.valid()) Fail("attribute '" + name + "' not found on", obj_path);
+  {
+    Id space(H5Aget_space(a.get()), H5Sclose);
+    if (H5Sget_simple_extent_npoints(space.get()) != 1) Fail("attribute '" + name + "' is not a scalar on", obj_path);
+  }
   double v = 0;
   if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, &v) < 0) Fail("cannot read attribute '" + name + "' of", obj_path);
   return v;
@@ -381,6 +389,10 @@ int64_t File::ReadIntAttribute(const std::string& obj_path, const std::string& n
   std::lock_guard<std::recursive_mutex> lock(Lock());
   Id a(H5Aopen_by_name(file_.get(), obj_path.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
   if (!a.valid()) Fail("attribute '" + name + "' not found on", obj_path);
+  {
+    Id space(H5Aget_space(a.get()), H5Sclose);
+    if (H5Sget_simple_extent_npoints(space.get()) != 1) Fail("attribute '" + name + "' is not a scalar on", obj_path);
+  }
   int64_t v = 0;
   if (H5Aread(a.get(), H5T_NATIVE_INT64, &v) < 0) Fail("cannot read attribute '" + name + "' of", obj_path);
   return v;

@@ -21,6 +21,7 @@ namespace {
 std::string InspectMasks(const h5::File& f, const std::vector<std::string>& images, const InspectOptions& o) {
   const MaskCache cache(f.path());
   size_t min_s = std::numeric_limits<size_t>::max(), max_s = 0, total = 0, zero = 0;
+  std::string noncontiguous;
   int h = -1, w = -1;
   std::string dtype;
   for (size_t i = 0; i < images.size(); ++i) {
@@ -31,11 +32,12 @@ std::string InspectMasks(const h5::File& f, const std::vector<std::string>& imag
     max_s = std::max(max_s, keys.size());
     total += keys.size();
     zero += keys.empty();
-    // Keys must be 0..S-1 (SAM output order).
+    // SAM writes keys 0..S-1; other keys are read in natural order too, but worth a note.
     for (size_t k = 0; k < keys.size(); ++k)
-      if (keys[k] != std::to_string(k))
-        ThrowInput("'{}': image '{}' has mask keys {} ... which are not 0..{}", f.path().string(), images[i],
-                   keys[k], keys.size() - 1);
+      if (keys[k] != std::to_string(k)) {
+        if (noncontiguous.empty()) noncontiguous = images[i];
+        break;
+      }
     if (!keys.empty()) {
       const h5::DatasetInfo info = f.Info(g + "/0/segmentation");
       if (info.dims.size() != 2)
@@ -63,6 +65,9 @@ std::string InspectMasks(const h5::File& f, const std::vector<std::string>& imag
   out << fmt::format("  masks:           {} in total; per image min {} / mean {:.1f} / max {}\n", total,
                      images.empty() ? 0 : min_s, images.empty() ? 0.0 : double(total) / images.size(), max_s);
   if (zero) out << fmt::format("  images without masks: {}\n", zero);
+  if (!noncontiguous.empty())
+    out << fmt::format("  note: mask keys are not 0..S-1 (first: image '{}'); they are used in natural order\n",
+                       noncontiguous);
   if (h > 0) out << fmt::format("  mask size:       {}x{} (HxW), {}\n", h, w, dtype);
   out << fmt::format("  values checked:  {} images\n", o.full ? images.size() : std::min<size_t>(images.size(), o.sample_images));
   return out.str();
@@ -120,10 +125,11 @@ std::string InspectH5(const fs::path& path, const InspectOptions& o) {
   std::vector<std::string> top = f.List("/");
   NaturalSort(top);
   if (top.empty()) return fmt::format("{}: empty HDF5 file\n", path.string());
-  const std::string& first = top[0];
-  if (f.IsGroup(first) && (f.Exists(first + "/masks")))
-    return InspectMasks(f, top, o);
-  if (f.IsDataset(first + "/ift_dino")) return InspectFeatures(f, top, o);
+  // The first images may have no masks (SAM found nothing): look for the first one that says what this is.
+  for (size_t i = 0; i < std::min<size_t>(top.size(), 100); ++i) {
+    if (f.IsGroup(top[i] + "/masks")) return InspectMasks(f, top, o);
+    if (f.IsDataset(top[i] + "/ift_dino")) return InspectFeatures(f, top, o);
+  }
   std::ostringstream out;
   out << fmt::format("HDF5 file with {} top-level objects (not a SegVLAD masks or features cache)\n", top.size());
   for (size_t i = 0; i < std::min<size_t>(top.size(), 10); ++i) out << "  " << top[i] << "\n";

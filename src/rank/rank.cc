@@ -177,6 +177,9 @@ Ranking RankImages(const SegmentMatches& m, const std::vector<int64_t>& query_of
     ThrowConfig("ranking.segments_per_query = {} but the search returned only k = {} matches per segment",
                 o.segments_per_query, m.k);
   const int64_t nq = static_cast<int64_t>(query_offsets.size()) - 1;
+  const int64_t ndb = static_cast<int64_t>(db_image_of.size());
+  for (int64_t label : m.labels)
+    if (label >= ndb) Throw("segment match {} is out of range: the database has {} segments", label, ndb);
   Ranking out;
   out.images.resize(nq);
   out.scores.resize(nq);

@@ -32,7 +32,9 @@ int BlasThreads() {
 void SetBlasThreads(int n) {
   if (n < 1) ThrowConfig("BLAS thread count must be >= 1, got {}", n);
   std::lock_guard<std::mutex> lock(BlasMutex());
-  openblas_set_num_threads(n);
+  // Setting the value it already has is skipped: workers that all ask for 1 thread then never write the
+  // global while other workers' GEMMs read it.
+  if (openblas_get_num_threads() != n) openblas_set_num_threads(n);
 }
 
 std::string BlasCoreName() {
@@ -49,7 +51,7 @@ ScopedBlasThreads::ScopedBlasThreads(int n) : previous_(BlasThreads()) { SetBlas
 
 ScopedBlasThreads::~ScopedBlasThreads() {
   std::lock_guard<std::mutex> lock(BlasMutex());
-  openblas_set_num_threads(previous_);
+  if (openblas_get_num_threads() != previous_) openblas_set_num_threads(previous_);
 }
 
 }  // namespace vpr

@@ -18,8 +18,9 @@ int ResolveThreads(int requested) {
   if (requested > 0) return requested;
   if (const char* env = std::getenv("VPRBENCH_THREADS")) {
     try {
-      const int t = std::stoi(env);
-      if (t > 0) return t;
+      size_t used = 0;
+      const int t = std::stoi(env, &used);
+      if (t > 0 && used == std::string(env).size()) return t;
     } catch (...) {
     }
     throw ConfigError(fmt::format("VPRBENCH_THREADS='{}' is not a positive integer", env));

@@ -9,9 +9,10 @@ namespace {
 
 TEST(DescriptorParts, WriteAndLoadWholeImages) {
   const fs::path dir = test::TempDir();
-  DescriptorPartWriter w(dir, "db", 2, 0, /*part_bytes=*/16);  // 16 bytes: a part after every 2 rows
+  DescriptorPartWriter w(dir, "db", 2, 0, /*part_bytes=*/16);  // 16 bytes: a part once 2 rows are pending
   const float a[] = {1, 2, 3, 4}, b[] = {5, 6};
-  w.Add(a, 2);  // image 0: 2 rows -> flushed
+  w.Add(a, 2);  // image 0: 2 rows
+  w.FlushIfFull();  // -> part 0
   w.Add(b, 1);  // image 1: 1 row
   w.Add(nullptr, 0);  // image 2: no segments
   w.Flush();

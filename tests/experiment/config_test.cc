@@ -26,6 +26,7 @@ TEST(PipelineConfig, CanonicalStringRoundTrips) {
   cases[2].pca.whiten = false;
   cases[2].regions.small_image_rule = "corrected";
   cases[3].regions.source = "global";
+  cases[3].regions.order = 0;
   cases[3].ranking.normalization = "query";
   cases[3].ranking.segments_per_query = 20;
   cases[3].index.spec = "flann-kdtree:4:256";

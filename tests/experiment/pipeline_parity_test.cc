@@ -106,6 +106,7 @@ TEST_P(PipelineParity, MatchesTheReference) {
   cfg.pca.enabled = use_pca;
   if (use_pca) {
     cfg.pca.model = ReferencePcaPickle(order, tmp).string();
+    cfg.pca.components = 32;  // the reference fixture's PCA (NCOMP = 32)
     cfg.pca.precision = precision;
   }
   cfg.eval.recall_at = {1, 2, 3, 4, 5};

@@ -2,6 +2,7 @@
 // resumes from its artefacts; results do not depend on the thread count.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "experiment/pipeline.h"
@@ -177,6 +178,23 @@ TEST(BadInput, PickleNamingAForbiddenGlobal) {
   EXPECT_THROW_WITH(RunTiny(t), "os.system", "evil.pkl");
 }
 
+TEST(BadInput, EmptyMaskIsAnError) {
+  Tiny t = MakeTiny();
+  {
+    MaskCacheWriter mw(t.dir / "db_masks.h5");
+    for (size_t i = 0; i < t.ds.db_images.size(); ++i) {
+      std::vector<uint8_t> bits(2 * kSamH * kSamW, 1);
+      std::vector<MaskMeta> meta(2);
+      meta[0].area = kSamH * kSamW;
+      if (i == 3) std::fill(bits.begin() + kSamH * kSamW, bits.end(), 0);  // mask 1 of db003 is empty
+      meta[1].area = i == 3 ? 0 : kSamH * kSamW;
+      mw.Add(t.ds.db_images[i], kSamH, kSamW, bits, meta);
+    }
+  }
+  t.cfg.regions.order = 0;
+  EXPECT_THROW_WITH(RunTiny(t), "db003.jpg", "mask 1", "empty");
+}
+
 TEST(Determinism, SameNumbersAtAnyThreadCount) {
   const Tiny t = MakeTiny(9);
   const RunOutput a = RunTiny(t, 1), b = RunTiny(t, 3);
@@ -205,6 +223,30 @@ TEST(Resume, ArtefactsAreReusedAndCorruptPartsRecomputed) {
   const RunOutput third = RunTiny(t, 2, work);
   EXPECT_EQ(first.q.data, third.q.data);
   EXPECT_EQ(first.result["recall"], third.result["recall"]);
+}
+
+TEST(Resume, AResumedRunGivesTheFreshRunsDescriptors) {
+  // Small parts, a "kill" after the first parts (later parts deleted), float32 PCA (whose products depend on
+  // how rows are grouped): the resumed run must group images as the fresh one did.
+  Tiny t = MakeTiny(11);
+  t.cfg.pca.precision = "float32";
+  const fs::path work = t.dir / "work";
+  RunOptions o;
+  o.threads = 2;
+  o.work_dir = work;
+  o.part_bytes = 64;
+  const RunOutput fresh = RunPipeline(t.ds, t.cfg, DatasetContext{}, o);
+  std::vector<fs::path> parts;
+  for (const auto& e : fs::recursive_directory_iterator(work))
+    if (e.path().filename().string().rfind("db-", 0) == 0) parts.push_back(e.path());
+  std::sort(parts.begin(), parts.end());
+  ASSERT_GE(parts.size(), 2u);
+  for (size_t i = 1; i < parts.size(); ++i) fs::remove(parts[i]);
+  for (const auto& e : fs::recursive_directory_iterator(work))
+    if (e.path().filename().string().rfind("matches-", 0) == 0) fs::remove(e.path());
+  const RunOutput resumed = RunPipeline(t.ds, t.cfg, DatasetContext{}, o);
+  EXPECT_EQ(fresh.db.data, resumed.db.data);
+  EXPECT_EQ(fresh.ranking.images, resumed.ranking.images);
 }
 
 }  // namespace

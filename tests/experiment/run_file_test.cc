@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include "experiment/config.h"
 #include "synth/synth.h"
 #include "test_support.h"
 
@@ -73,6 +74,44 @@ variants:
   EXPECT_NE(third.cells[0].result["config"], first.cells[0].result["config"]);
 }
 
+TEST(RunConfigFile, ResultsAreReusedOnlyForTheSameData) {
+  const fs::path dir = test::TempDir();
+  const std::string config = "name: t\ndataset: DS\npipeline:\n  regions: {order: 0}\n  pca: {enabled: false}\n";
+  auto write = [&](const std::string& ds) {
+    std::string c = config;
+    c.replace(c.find("DS"), 2, ds);
+    WriteFileAtomic(dir / "exp.yaml", c);
+  };
+  // The same synthetic data under another descriptor whose ground truth uses a 10 m radius.
+  std::string desc = ReadFile(SynthTiny() / "dataset.yaml");
+  const std::string root_line = "root: \".\"", radius = "radius: 25";
+  desc.replace(desc.find(root_line), root_line.size(), "root: \"" + SynthTiny().string() + "\"");
+  desc.replace(desc.find(radius), radius.size(), "radius: 10");
+  WriteFileAtomic(dir / "radius10.yaml", desc);
+  RunFileOptions o;
+  o.config = (dir / "exp.yaml").string();
+  o.data_root = SynthTiny().string();
+  o.out = (dir / "results").string();
+  write("dataset.yaml");
+  const RunFileSummary a = RunConfigFile(o);
+  write((dir / "radius10.yaml").string());
+  const RunFileSummary b = RunConfigFile(o);
+  EXPECT_FALSE(b.cells[0].reused) << "a result for another ground truth was reused";
+  EXPECT_NE(a.cells[0].result["run_id"], b.cells[0].result["run_id"]);
+  EXPECT_EQ(b.cells[0].result["dataset"]["ground_truth"]["radius"], 10);
+  // The search time is reported also when the search results come from the artefacts.
+  EXPECT_GT(b.cells[0].result["retrieval_ms_per_query"].get<double>(), 0.0);
+  EXPECT_TRUE(b.cells[0].result["time_s"].contains("search_reused"));
+}
+
+TEST(RunConfigFile, GlobalBaselineDefaultsToNoPcaAndNoOrder) {
+  const PipelineConfig c = PipelineConfig::FromYaml(YAML::Load("regions: {source: global}"));
+  EXPECT_FALSE(c.pca.enabled);
+  EXPECT_EQ(c.regions.order, 0);
+  EXPECT_THROW_WITH(PipelineConfig::FromYaml(YAML::Load("regions: {source: global, order: 2}")), "regions.order",
+                    "global");
+}
+
 TEST(RunConfigFile, ErrorsNameTheFileAndKey) {
   const fs::path dir = test::TempDir();
   WriteFileAtomic(dir / "bad.yaml", "dataset: dataset.yaml\npipelin: {}\n");
@@ -83,6 +122,13 @@ TEST(RunConfigFile, ErrorsNameTheFileAndKey) {
   WriteFileAtomic(dir / "bad2.yaml", "dataset: dataset.yaml\nvariants:\n  - label: x\n    regions: {ordr: 1}\n");
   o.config = (dir / "bad2.yaml").string();
   EXPECT_THROW_WITH(RunConfigFile(o), "bad2.yaml", "variant 'x'", "regions.ordr");
+  WriteFileAtomic(dir / "dup.yaml", "dataset: dataset.yaml\nvariants:\n  - {label: o3 PCA}\n  - {label: o3 + PCA}\n");
+  o.config = (dir / "dup.yaml").string();
+  EXPECT_THROW_WITH(RunConfigFile(o), "o3 PCA", "o3 + PCA", "o3_pca.json");
+  WriteFileAtomic(dir / "ok.yaml", "dataset: dataset.yaml\nvariants:\n  - {label: a}\n");
+  o.config = (dir / "ok.yaml").string();
+  o.only = {"b"};
+  EXPECT_THROW_WITH(RunConfigFile(o), "--only 'b'", "labels: a");
 }
 
 }  // namespace

@@ -18,7 +18,7 @@ option(VPRBENCH_WITH_FAISS "Use faiss (libfaiss-dev) in benchmarks and as an opt
 
 add_compile_options(-Wall -Wextra)
 if(VPRBENCH_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -21,11 +21,13 @@ fs::path TempDir() {
   std::string name = info ? std::string(info->test_suite_name()) + "." + info->name() : "vprbench";
   for (char& c : name)
     if (c == '/') c = '_';
-  const fs::path dir = fs::temp_directory_path() / ("vprbench-test-" + std::to_string(::getpid())) / name;
+  const fs::path dir = ProcessTempRoot() / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
 }
+
+fs::path ProcessTempRoot() { return fs::temp_directory_path() / ("vprbench-test-" + std::to_string(::getpid())); }
 
 fs::path SegvladDevDir() { return DataDir() / "segvlad-reference" / "dev"; }
 

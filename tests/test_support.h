@@ -15,6 +15,8 @@ fs::path DataDir();
 fs::path SharedDir();
 // A fresh empty folder under the system temp dir, unique to the running test.
 fs::path TempDir();
+// The folder holding this process's TempDir()s; removed when the test binary ends.
+fs::path ProcessTempRoot();
 
 // The parity fixture copied from ../shared/fixtures/segvlad-reference/dev.
 fs::path SegvladDevDir();

@@ -98,14 +98,14 @@ struct SplitInput {
 };
 
 // Reads image i of a split and computes its SuperSegment VLADs (steps 1-6); errors get the dataset, split and
-// image index prepended.
+// image index prepended. Without a masks cache (the global AnyLoc baseline) only the features are read.
 ImageDescription DescribeOne(const SplitInput& in, size_t i, const Dataset& ds, const ImageDescriber& d,
-                             const Vocabulary& vocab, bool global) {
+                             const Vocabulary& vocab) {
   const std::string& name = (*in.names)[i];
   try {
     ImageMasks masks;
     masks.image = name;
-    if (!global) {  // the global (AnyLoc) baseline needs no masks
+    if (in.masks) {
       masks = in.masks->Read(name, false, ds.sam_height, ds.sam_width);
       if (masks.count() == 0) {
         // SAM found nothing: the image has no segments (a query with none counts as a miss).
@@ -126,8 +126,8 @@ ImageDescription DescribeOne(const SplitInput& in, size_t i, const Dataset& ds, 
 constexpr size_t kGroup = 4;
 
 SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const ImageDescriber& d,
-                               const Vocabulary& vocab, const PipelineConfig& cfg, const fs::path& dir,
-                               const std::string& prefix, int threads, int64_t part_bytes) {
+                               const Vocabulary& vocab, const fs::path& dir, const std::string& prefix, int threads,
+                               int64_t part_bytes) {
   const int64_t n = static_cast<int64_t>(in.names->size());
   SplitDescriptors out;
   out.dim = d.out_dim();
@@ -145,13 +145,12 @@ SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const Im
   const size_t groups = starts.size() - 1;
   const size_t window = static_cast<size_t>(threads) + 1;
   std::vector<std::vector<ImageDescription>> slots(window);
-  const bool global = cfg.regions.source == "global";
   OrderedParallel(
       groups, threads, window,
       [&](size_t g, int) {
         auto& slot = slots[g % window];
         slot.clear();
-        for (size_t i = starts[g]; i < starts[g + 1]; ++i) slot.push_back(DescribeOne(in, i, ds, d, vocab, global));
+        for (size_t i = starts[g]; i < starts[g + 1]; ++i) slot.push_back(DescribeOne(in, i, ds, d, vocab));
         std::vector<ImageDescription*> ptrs;
         for (auto& r : slot) ptrs.push_back(&r);
         d.Project(ptrs);
@@ -161,7 +160,7 @@ SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const Im
         for (size_t j = 0; j < slot.size(); ++j) {
           ImageDescription& r = slot[j];
           const size_t i = starts[g] + j;
-          if (r.num_segments == 0 && !global)
+          if (r.num_segments == 0 && in.masks)
             LogWarn("dataset '{}': {} image '{}' has zero masks in '{}': it yields no segments{}", ds.name, in.split,
                     (*in.names)[i], in.masks->path().string(),
                     in.split == "query" ? " and counts as a miss" : " and cannot be retrieved");
@@ -207,7 +206,7 @@ std::vector<float> SamplePcaTraining(const SplitInput& in, const Dataset& ds, co
       [&](size_t i, int) {
         slots[i % window].clear();
         if (stop) return;
-        const ImageDescription r = DescribeOne(in, i, ds, vlad_only, vocab, cfg.regions.source == "global");
+        const ImageDescription r = DescribeOne(in, i, ds, vlad_only, vocab);
         const int S = r.num_segments;
         const auto take = static_cast<int64_t>(static_cast<double>(S) * ratio);  // Python int() truncation
         std::vector<int> rows(S);
@@ -371,10 +370,10 @@ RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const Datase
   const ImageDescriber describer(cfg, grid, vocab, pca ? &*pca : nullptr);
   RunOutput out;
   t0 = Clock::now();
-  out.db = DescribeSplit(db_in, ds, describer, vocab, cfg, key_dir, "db", threads, opt.part_bytes);
+  out.db = DescribeSplit(db_in, ds, describer, vocab, key_dir, "db", threads, opt.part_bytes);
   times["db_descriptors"] = Seconds(t0);
   t0 = Clock::now();
-  out.q = DescribeSplit(q_in, ds, describer, vocab, cfg, key_dir, "q", threads, opt.part_bytes);
+  out.q = DescribeSplit(q_in, ds, describer, vocab, key_dir, "q", threads, opt.part_bytes);
   times["query_descriptors"] = Seconds(t0);
   if (out.db.segments() == 0) ThrowInput("dataset '{}': no database image has any segment", ds.name);
 

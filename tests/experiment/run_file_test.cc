@@ -14,7 +14,7 @@ namespace {
 
 const fs::path& SynthTiny() {
   static const fs::path dir = [] {
-    const fs::path d = fs::temp_directory_path() / ("vprbench-runfile-" + std::to_string(::getpid()));
+    const fs::path d = test::ProcessTempRoot() / "synth-tiny";
     synth::WriteSynthDataset(synth::SynthOptions::Preset("tiny"), d);
     return d;
   }();

@@ -33,9 +33,6 @@ void dgesdd_(const char* jobz, const int* m, const int* n, double* a, const int*
 namespace vpr {
 namespace {
 
-// OpenBLAS' thread count is process-wide: set it for the duration of one call and restore it.
-// BLAS thread scopes: util/blas.h ScopedBlasThreads (serialised, skipped when unchanged).
-
 int ToInt(int64_t v, const char* what) {
   if (v > std::numeric_limits<int>::max()) Throw("PCA: {} = {} exceeds the 32-bit BLAS/LAPACK index range", what, v);
   return static_cast<int>(v);

@@ -5,9 +5,7 @@
 
 #include <cerrno>
 #include <cstring>
-#include <fstream>
 #include <random>
-#include <sstream>
 
 #include "util/error.h"
 
@@ -17,34 +15,14 @@ std::string ReadFile(const fs::path& path) {
   const int fd = ::open(path.c_str(), O_RDONLY);
   if (fd < 0) ThrowInput("cannot open '{}': {}", path.string(), std::strerror(errno));
   // One buffer sized from the file, filled by read(2): large pickles and artefacts load at disk speed.
-  std::string out;
+  // It grows in 64 KiB steps if the file is longer than it was when opened.
   const off_t size = ::lseek(fd, 0, SEEK_END);
-  if (size > 0) out.reserve(static_cast<size_t>(size));
   ::lseek(fd, 0, SEEK_SET);
-  char buf[1 << 16];
+  std::string out(size > 0 ? static_cast<size_t>(size) : 0, '\0');
+  size_t done = 0;
   for (;;) {
-    if (size > 0 && out.size() < static_cast<size_t>(size)) {
-      const size_t old = out.size();
-      out.resize(static_cast<size_t>(size));
-      const ssize_t r = ::read(fd, out.data() + old, out.size() - old);
-      if (r < 0 && errno == EINTR) {
-        out.resize(old);
-        continue;
-      }
-      if (r <= 0) {
-        const int e = errno;
-        out.resize(old);
-        if (r < 0) {
-          ::close(fd);
-          ThrowInput("error reading '{}': {}", path.string(), std::strerror(e));
-        }
-        break;
-      }
-      out.resize(old + static_cast<size_t>(r));
-      continue;
-    }
-    // Past the size seen at open (or unknown size): read the rest in chunks.
-    const ssize_t r = ::read(fd, buf, sizeof(buf));
+    if (done == out.size()) out.resize(out.size() + (1 << 16));
+    const ssize_t r = ::read(fd, out.data() + done, out.size() - done);
     if (r < 0 && errno == EINTR) continue;
     if (r < 0) {
       const int e = errno;
@@ -52,9 +30,10 @@ std::string ReadFile(const fs::path& path) {
       ThrowInput("error reading '{}': {}", path.string(), std::strerror(e));
     }
     if (r == 0) break;
-    out.append(buf, static_cast<size_t>(r));
+    done += static_cast<size_t>(r);
   }
   ::close(fd);
+  out.resize(done);
   return out;
 }
 

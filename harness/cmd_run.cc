@@ -5,6 +5,7 @@
 
 #include "commands.h"
 #include "experiment/run_file.h"
+#include "experiment/shard.h"
 #include "util/log.h"
 
 namespace vpr::cli {
@@ -23,7 +24,18 @@ Command RunCommand() {
             sub.add_option("--set", o->overrides, "Override a pipeline key, e.g. --set regions.order=2 (repeatable)");
             sub.add_option("--only", o->only, "Run only the variants with these labels");
             sub.add_flag("--force", o->force, "Recompute cells whose result already exists");
-            return [o] {
+            auto shard = std::make_shared<std::string>();
+            sub.add_option("--shard", *shard,
+                           "Do only piece I of N (1 <= I <= N) of the work, e.g. --shard 2/4; pieces share the work "
+                           "directory and may run at the same time; a plain run afterwards merges (docs/slurm.md)");
+            return [o, shard] {
+              if (!shard->empty()) {
+                const Shard s = ParseShard(*shard);
+                const ShardReport r = RunShard(PlanRunFile(*o), s);
+                LogInfo("shard {}/{}: done: computed {} of the {} units left, {} of its own done by other pieces, "
+                        "waited {:.1f} s", s.index, s.count, r.computed, r.units, r.done_by_others, r.waited_seconds);
+                return 0;
+              }
               const RunFileSummary s = RunConfigFile(*o);
               std::fputs(s.table.c_str(), stdout);
               return 0;

@@ -1,5 +1,5 @@
 # One library per concept; data flows one way (util <- io <- segments <- aggregate <- search <- rank <- eval
-# <- datasets <- experiment <- report). synth writes the original cache layout through io.
+# <- datasets <- experiment <- report, slurm). synth writes the original cache layout through io.
 add_subdirectory(util)
 add_subdirectory(io)
 add_subdirectory(segments)
@@ -11,3 +11,4 @@ add_subdirectory(datasets)
 add_subdirectory(synth)
 add_subdirectory(experiment)
 add_subdirectory(report)
+add_subdirectory(slurm)

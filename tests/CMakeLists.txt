@@ -1,6 +1,6 @@
 include(GoogleTest)
 add_library(vpr_test_main STATIC test_main.cc test_support.cc)
-target_link_libraries(vpr_test_main PUBLIC GTest::gtest vpr_util)
+target_link_libraries(vpr_test_main PUBLIC GTest::gtest vpr_util nlohmann_json::nlohmann_json)
 target_include_directories(vpr_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(vpr_test_main PUBLIC
   VPRBENCH_TEST_DATA_DIR="${VPRBENCH_TEST_DATA_DIR}" VPRBENCH_SHARED_DIR="${VPRBENCH_SHARED_DIR}")

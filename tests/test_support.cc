@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <cstdlib>
+#include <nlohmann/json.hpp>
+#include <set>
 
 namespace vpr::test {
 
@@ -30,5 +32,36 @@ fs::path TempDir() {
 fs::path ProcessTempRoot() { return fs::temp_directory_path() / ("vprbench-test-" + std::to_string(::getpid())); }
 
 fs::path SegvladDevDir() { return DataDir() / "segvlad-reference" / "dev"; }
+
+namespace {
+
+nlohmann::json Comparable(const fs::path& file) {
+  nlohmann::json j = nlohmann::json::parse(ReadFile(file));
+  for (const char* k : {"time_s", "retrieval_ms_per_query", "created_utc", "threads"}) j.erase(k);
+  if (j.contains("pca") && j["pca"].is_object())
+    for (const char* k : {"sample_seconds", "fit_seconds", "path", "reused"}) j["pca"].erase(k);
+  return j;
+}
+
+std::set<std::string> JsonFiles(const fs::path& dir) {
+  std::set<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_regular_file() && e.path().extension() == ".json") out.insert(e.path().filename().string());
+  return out;
+}
+
+}  // namespace
+
+void ExpectSameResults(const fs::path& dir, const fs::path& expected_dir) {
+  const std::set<std::string> files = JsonFiles(dir), expected = JsonFiles(expected_dir);
+  ASSERT_FALSE(expected.empty()) << "no results in " << expected_dir;
+  EXPECT_EQ(files, expected) << dir << " vs " << expected_dir;
+  for (const auto& f : expected) {
+    if (!files.count(f)) continue;
+    const nlohmann::json a = Comparable(dir / f), b = Comparable(expected_dir / f);
+    ASSERT_TRUE(a.contains("predictions") && a.contains("recall")) << dir / f;
+    EXPECT_EQ(a, b) << f << " differs from " << (expected_dir / f) << ": " << nlohmann::json::diff(b, a).dump();
+  }
+}
 
 }  // namespace vpr::test

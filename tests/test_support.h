@@ -21,6 +21,12 @@ fs::path ProcessTempRoot();
 // The parity fixture copied from ../shared/fixtures/segvlad-reference/dev.
 fs::path SegvladDevDir();
 
+// Expects the result JSON files (*.json) directly in `dir` and in `expected_dir` to be the same files with equal
+// contents apart from what legitimately differs between runs of the same cells: timing fields (time_s,
+// retrieval_ms_per_query, created_utc, pca.sample_seconds / fit_seconds), the thread count, and where and whether
+// the PCA artefact was reused (pca.path, pca.reused). Metrics, predictions, options and identities must be equal.
+void ExpectSameResults(const fs::path& dir, const fs::path& expected_dir);
+
 }  // namespace vpr::test
 
 // Expects `stmt` to throw an exception whose what() contains every one of the given substrings.

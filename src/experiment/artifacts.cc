@@ -1,5 +1,8 @@
 #include "experiment/artifacts.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cstring>
 #include <regex>
 
@@ -65,11 +68,40 @@ void DescriptorPartWriter::Flush() {
   pending_.dim = dim_;
 }
 
+namespace {
+
+// Reads and checks the header of the part starting at `first`; false (with a warning when the file exists but is
+// unusable) if there is no complete part there.
+bool ReadPartHeader(const fs::path& p, int64_t first, int64_t max_images, int dim, PartHeader* h, uint64_t* file_size) {
+  std::error_code ec;
+  const uint64_t size = fs::file_size(p, ec);
+  if (ec) return false;
+  bool ok = size >= sizeof(PartHeader);
+  if (ok) {
+    const int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC);
+    ok = fd >= 0 && ::pread(fd, h, sizeof(PartHeader), 0) == static_cast<ssize_t>(sizeof(PartHeader));
+    if (fd >= 0) ::close(fd);
+  }
+  ok = ok && std::memcmp(h->magic, kMagic, sizeof(kMagic)) == 0 && h->first_image == first && h->num_images > 0 &&
+       (dim <= 0 || h->dim == dim) && h->dim > 0 && h->num_rows >= 0 && first + h->num_images <= max_images &&
+       size == sizeof(PartHeader) + (h->num_images + 1) * sizeof(int64_t) + h->num_rows * h->dim * sizeof(float);
+  if (!ok) LogWarn("ignoring unusable artefact '{}' (it will be recomputed)", p.string());
+  *file_size = size;
+  return ok;
+}
+
+}  // namespace
+
 int64_t LoadDescriptorParts(const fs::path& dir, const std::string& prefix, int dim, int64_t max_images,
                             SplitDescriptors* out) {
   out->dim = dim;
-  int64_t next = 0;
-  while (next < max_images) {
+  return LoadDescriptorPartsFrom(dir, prefix, dim, 0, max_images, max_images, out);
+}
+
+int64_t LoadDescriptorPartsFrom(const fs::path& dir, const std::string& prefix, int dim, int64_t first, int64_t stop,
+                                int64_t max_images, SplitDescriptors* out) {
+  int64_t next = first;
+  while (next < stop) {
     const fs::path p = dir / PartName(prefix, next);
     std::error_code ec;
     if (!fs::exists(p, ec)) break;
@@ -99,6 +131,34 @@ int64_t LoadDescriptorParts(const fs::path& dir, const std::string& prefix, int 
     next += h.num_images;
   }
   return next;
+}
+
+int64_t NextPartStart(const fs::path& dir, const std::string& prefix, int64_t after, int64_t limit) {
+  int64_t best = limit;
+  std::error_code ec;
+  const std::regex name(prefix + "-([0-9]{9})\\.bin");
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    std::smatch m;
+    const std::string f = e.path().filename().string();
+    if (!std::regex_match(f, m, name)) continue;
+    const int64_t s = std::stoll(m[1].str());
+    if (s > after && s < best) best = s;
+  }
+  return best;
+}
+
+bool DescriptorPartsCover(const fs::path& dir, const std::string& prefix, int64_t begin, int64_t end,
+                          int64_t max_images) {
+  int64_t next = begin;
+  while (next < end) {
+    PartHeader h{};
+    uint64_t size = 0;
+    const fs::path p = dir / PartName(prefix, next);
+    std::error_code ec;
+    if (!fs::exists(p, ec) || !ReadPartHeader(p, next, max_images, 0, &h, &size)) return false;
+    next += h.num_images;
+  }
+  return true;
 }
 
 namespace {

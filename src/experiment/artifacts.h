@@ -43,6 +43,16 @@ class DescriptorPartWriter {
 // and returns k; a part with a bad header or size is reported and ignored (recomputed).
 int64_t LoadDescriptorParts(const fs::path& dir, const std::string& prefix, int dim, int64_t max_images,
                             SplitDescriptors* out);
+// The same from image `first`: appends the chain of complete parts starting there while it is below `stop`
+// (parts lie in [0, max_images)); returns the image after the last part appended (`first` if none).
+int64_t LoadDescriptorPartsFrom(const fs::path& dir, const std::string& prefix, int dim, int64_t first, int64_t stop,
+                                int64_t max_images, SplitDescriptors* out);
+// The smallest image s > `after` at which a part file of `prefix` starts, or `limit` if none is below it: where a
+// gap in the parts ends (parts written by the pieces of a sharded run start at their image ranges).
+int64_t NextPartStart(const fs::path& dir, const std::string& prefix, int64_t after, int64_t limit);
+// Whether complete parts cover images [begin, end): headers and file sizes are checked, the rows are not read.
+bool DescriptorPartsCover(const fs::path& dir, const std::string& prefix, int64_t begin, int64_t end,
+                          int64_t max_images);
 
 // Small binary blobs (search results) with a header naming what they are.
 void SaveMatches(const fs::path& path, int64_t rows, int k, const std::vector<int64_t>& labels,

@@ -125,23 +125,19 @@ ImageDescription DescribeOne(const SplitInput& in, size_t i, const Dataset& ds, 
 // one PCA product per group. The grouping never depends on the thread count.
 constexpr size_t kGroup = 4;
 
-SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const ImageDescriber& d,
-                               const Vocabulary& vocab, const fs::path& dir, const std::string& prefix, int threads,
-                               int64_t part_bytes) {
-  const int64_t n = static_cast<int64_t>(in.names->size());
-  SplitDescriptors out;
-  out.dim = d.out_dim();
-  const int64_t done = dir.empty() ? 0 : LoadDescriptorParts(dir, prefix, out.dim, n, &out);
-  if (done > 0) LogInfo("{}: reusing descriptors of {} of {} images from '{}'", in.split, done, n, dir.string());
-  if (done == n) return out;
+// Computes images [begin, end) and appends them to `out`, writing them as parts into `dir` (if not empty).
+void DescribeImages(const SplitInput& in, const Dataset& ds, const ImageDescriber& d, const Vocabulary& vocab,
+                    const fs::path& dir, const std::string& prefix, int threads, int64_t part_bytes, int64_t begin,
+                    int64_t end, SplitDescriptors* out) {
   std::optional<DescriptorPartWriter> writer;
-  if (!dir.empty()) writer.emplace(dir, prefix, out.dim, done, part_bytes);
-  Progress progress(fmt::format("{} descriptors", in.split), static_cast<size_t>(n - done));
+  if (!dir.empty()) writer.emplace(dir, prefix, out->dim, begin, part_bytes);
+  Progress progress(fmt::format("{} descriptors", in.split), static_cast<size_t>(end - begin));
   // Groups are aligned to absolute multiples of kGroup (a resumed run groups images as a fresh run does;
   // parts end only at group boundaries), so the PCA products and hence the descriptors are the same.
   std::vector<size_t> starts;
-  for (size_t i = static_cast<size_t>(done); i < static_cast<size_t>(n); i = (i / kGroup + 1) * kGroup) starts.push_back(i);
-  starts.push_back(static_cast<size_t>(n));
+  for (size_t i = static_cast<size_t>(begin); i < static_cast<size_t>(end); i = (i / kGroup + 1) * kGroup)
+    starts.push_back(i);
+  starts.push_back(static_cast<size_t>(end));
   const size_t groups = starts.size() - 1;
   const size_t window = static_cast<size_t>(threads) + 1;
   std::vector<std::vector<ImageDescription>> slots(window);
@@ -164,7 +160,7 @@ SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const Im
             LogWarn("dataset '{}': {} image '{}' has zero masks in '{}': it yields no segments{}", ds.name, in.split,
                     (*in.names)[i], in.masks->path().string(),
                     in.split == "query" ? " and counts as a miss" : " and cannot be retrieved");
-          out.Append(r.descriptors.data(), r.num_segments);
+          out->Append(r.descriptors.data(), r.num_segments);
           if (writer) writer->Add(r.descriptors.data(), r.num_segments);
           progress.Tick();
         }
@@ -173,6 +169,30 @@ SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const Im
       });
   if (writer) writer->Flush();
   progress.Finish();
+}
+
+// Describes images [begin, end) of a split: complete parts found in `dir` are loaded, and only the gaps between
+// them are computed and written as parts (pieces of a sharded run write parts starting at their ranges, and a
+// later run fills what a failed piece left out).
+SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const ImageDescriber& d,
+                               const Vocabulary& vocab, const fs::path& dir, const std::string& prefix, int threads,
+                               int64_t part_bytes, ImageRange range = {}) {
+  const int64_t n = static_cast<int64_t>(in.names->size());
+  const int64_t end = range.end < 0 ? n : std::min(range.end, n);
+  SplitDescriptors out;
+  out.dim = d.out_dim();
+  int64_t next = range.begin, reused = 0;
+  while (next < end) {
+    const int64_t loaded = dir.empty() ? next : LoadDescriptorPartsFrom(dir, prefix, out.dim, next, end, n, &out);
+    reused += loaded - next;
+    next = loaded;
+    if (next >= end) break;
+    const int64_t gap_end = dir.empty() ? end : NextPartStart(dir, prefix, next, end);
+    DescribeImages(in, ds, d, vocab, dir, prefix, threads, part_bytes, next, gap_end, &out);
+    next = gap_end;
+  }
+  if (reused > 0)
+    LogInfo("{}: reusing descriptors of {} of {} images from '{}'", in.split, reused, end - range.begin, dir.string());
   return out;
 }
 
@@ -242,11 +262,26 @@ fs::path ResolveDatasetPath(const fs::path& p, const Dataset& ds) {
   return ds.root / p;
 }
 
+ImageRange ShardRange(int64_t n, int index, int count) {
+  const auto groups = static_cast<int64_t>((n + kGroup - 1) / kGroup);
+  auto edge = [&](int i) { return std::min(n, groups * i / count * static_cast<int64_t>(kGroup)); };
+  return {edge(index), edge(index + 1)};
+}
+
 std::string RunIdentity(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx) {
   const CacheFiles& files = ds.Caches(cfg.backbone);
   const fs::path model = cfg.pca.enabled && !cfg.pca.model.empty() ? ResolveDatasetPath(cfg.pca.model, ds) : fs::path();
   return HexKey(DatasetIdentity(ds, files, ResolvedVocabulary(ds, cfg, ctx), model) + "#" + GroundTruthKey(ds) + "#" +
                 cfg.CanonicalString());
+}
+
+ArtefactDirs CellArtefactDirs(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx,
+                              const fs::path& work_dir) {
+  const CacheFiles& files = ds.Caches(cfg.backbone);
+  const fs::path model = cfg.pca.enabled && !cfg.pca.model.empty() ? ResolveDatasetPath(cfg.pca.model, ds) : fs::path();
+  const std::string identity = DatasetIdentity(ds, files, ResolvedVocabulary(ds, cfg, ctx), model);
+  return {work_dir / ds.name / HexKey(identity + "#" + cfg.DescriptorKey()),
+          work_dir / ds.name / ("pca-" + HexKey(identity + "#" + cfg.PcaKey()))};
 }
 
 RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx, const RunOptions& opt) {
@@ -366,9 +401,16 @@ RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const Datase
     }
   }
 
+  RunOutput out;
+  if (opt.until == RunOptions::Until::kPca) return out;
+
   // ---- descriptors (steps 1-7) ----
   const ImageDescriber describer(cfg, grid, vocab, pca ? &*pca : nullptr);
-  RunOutput out;
+  if (opt.until == RunOptions::Until::kDescriptors) {
+    DescribeSplit(db_in, ds, describer, vocab, key_dir, "db", threads, opt.part_bytes, opt.db_range);
+    DescribeSplit(q_in, ds, describer, vocab, key_dir, "q", threads, opt.part_bytes, opt.q_range);
+    return out;
+  }
   t0 = Clock::now();
   out.db = DescribeSplit(db_in, ds, describer, vocab, key_dir, "db", threads, opt.part_bytes);
   times["db_descriptors"] = Seconds(t0);

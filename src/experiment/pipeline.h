@@ -17,6 +17,15 @@
 
 namespace vpr {
 
+// Images [begin, end) of a split; end < 0: to the end of the split.
+struct ImageRange {
+  int64_t begin = 0, end = -1;
+};
+
+// The `index`-th (0-based) of `count` nearly equal image ranges of a split of n images, with boundaries at the
+// descriptor groups (multiples of 4 images), so that pieces group images exactly as one run does.
+ImageRange ShardRange(int64_t n, int index, int count);
+
 struct RunOptions {
   fs::path work_dir;    // artefacts for resuming (empty: keep nothing on disk)
   fs::path output;      // result JSON (empty: not written)
@@ -24,6 +33,11 @@ struct RunOptions {
   int64_t part_bytes = 256ll << 20;  // descriptor artefact part size
   bool fresh = false;   // recompute everything, overwriting artefacts in work_dir
   bool keep_descriptors = true;  // keep RunOutput::db/q data (false frees them once the index holds them)
+  // Pieces of a sharded run (experiment/shard.h) stop early, leaving their artefacts in work_dir: after the PCA
+  // (kPca), or after describing db_range and q_range (kDescriptors). RunOutput::result stays empty.
+  enum class Until { kResult, kPca, kDescriptors };
+  Until until = Until::kResult;
+  ImageRange db_range, q_range;  // kDescriptors only
 };
 
 struct RunOutput {
@@ -41,6 +55,15 @@ RunOutput RunPipeline(const Dataset& dataset, const PipelineConfig& config, cons
 // PCA files (path, size, mtime), the ground truth and the artefact format. Results carry it as "run_id"; a
 // stored result is reused only when its run_id matches.
 std::string RunIdentity(const Dataset& dataset, const PipelineConfig& config, const DatasetContext& ctx);
+
+// Where RunPipeline keeps a cell's artefacts under `work_dir`: the descriptors (and search results) folder,
+// keyed by the data files and the descriptor prefix of the canonical string, and the fitted-PCA folder.
+// Cells with equal folders share those artefacts (the experiment runner schedules them one after another).
+struct ArtefactDirs {
+  fs::path descriptors, pca;
+};
+ArtefactDirs CellArtefactDirs(const Dataset& dataset, const PipelineConfig& config, const DatasetContext& ctx,
+                              const fs::path& work_dir);
 
 // Relative paths in a pipeline configuration (vocabulary file, pca.model) are relative to the dataset root.
 fs::path ResolveDatasetPath(const fs::path& p, const Dataset& dataset);

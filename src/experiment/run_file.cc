@@ -87,7 +87,7 @@ fs::path FromEnvOr(const char* var, const fs::path& fallback) {
 
 }  // namespace
 
-RunFileSummary RunConfigFile(const RunFileOptions& o) {
+RunPlan PlanRunFile(const RunFileOptions& o) {
   const fs::path config_path = o.config;
   YAML::Node doc;
   try {
@@ -110,8 +110,9 @@ RunFileSummary RunConfigFile(const RunFileOptions& o) {
   if (!doc["dataset"]) ThrowConfig("'{}': 'dataset' is required", config_path.string());
   const fs::path config_dir = fs::absolute(config_path).parent_path();
 
-  RunFileSummary summary;
-  summary.name = doc["name"] ? doc["name"].as<std::string>() : config_path.stem().string();
+  RunPlan plan;
+  plan.name = doc["name"] ? doc["name"].as<std::string>() : config_path.stem().string();
+  plan.force = o.force;
 
   DatasetContext ctx;
   if (!o.data_root.empty())
@@ -141,15 +142,15 @@ RunFileSummary RunConfigFile(const RunFileOptions& o) {
     }
   }
   TakeWarnings();
-  const Dataset ds = LoadDataset(ds_node, ctx);
-  const nlohmann::ordered_json dataset_warnings = TakeWarnings();  // recorded in every cell's result
-  summary.dataset = ds.name;
+  plan.dataset = LoadDataset(ds_node, ctx);
+  plan.dataset_warnings = TakeWarnings();
+  const Dataset& ds = plan.dataset;
 
-  summary.out_dir = !o.out.empty()          ? fs::path(o.out)
+  plan.out_dir = !o.out.empty()          ? fs::path(o.out)
                     : doc["output"] ? fs::path(doc["output"].as<std::string>())
-                                    : fs::path("results") / summary.name;
-  RunOptions ro;
-  ro.work_dir = o.work_dir.empty() ? summary.out_dir / "work" : fs::path(o.work_dir);
+                                    : fs::path("results") / plan.name;
+  RunOptions& ro = plan.run_options;
+  ro.work_dir = o.work_dir.empty() ? plan.out_dir / "work" : fs::path(o.work_dir);
   ro.threads = o.threads;
   if (ro.threads <= 0 && doc["threads"]) {
     try {
@@ -191,7 +192,7 @@ RunFileSummary RunConfigFile(const RunFileOptions& o) {
     }
   } else {
     try {
-      cells.push_back({summary.name, PipelineConfig::FromYaml(with_overrides(base))});
+      cells.push_back({plan.name, PipelineConfig::FromYaml(with_overrides(base))});
     } catch (const ConfigError& e) {
       ThrowConfig("'{}': {}", config_path.string(), e.what());
     }
@@ -213,43 +214,66 @@ RunFileSummary RunConfigFile(const RunFileOptions& o) {
     }
   for (const auto& cell : cells) {
     if (!o.only.empty() && std::find(o.only.begin(), o.only.end(), cell.label) == o.only.end()) continue;
-    CellResult r;
-    r.label = cell.label;
-    r.file = summary.out_dir / (Slug(cell.label) + ".json");
-    const std::string canonical = cell.config.CanonicalString();
-    const std::string run_id = RunIdentity(ds, cell.config, ctx);
-    std::error_code ec;
-    if (!o.force && fs::exists(r.file, ec)) {
-      try {
-        auto prev = nlohmann::ordered_json::parse(ReadFile(r.file));
-        // Same configuration, image lists, cache/vocabulary/PCA files and ground truth: nothing to recompute.
-        if (prev.value("run_id", "") == run_id) {
-          LogInfo("{}: result exists ({}), not recomputed", cell.label, r.file.string());
-          r.result = std::move(prev);
-          r.reused = true;
-          summary.cells.push_back(std::move(r));
-          continue;
-        }
-      } catch (const std::exception&) {
-        LogWarn("'{}' is not a usable result; recomputing it", r.file.string());
-      }
+    plan.cells.push_back({cell.label, cell.config, plan.out_dir / (Slug(cell.label) + ".json"),
+                             RunIdentity(ds, cell.config, ctx)});
+  }
+  plan.ctx = ctx;
+  return plan;
+}
+
+std::optional<nlohmann::ordered_json> CurrentResult(const RunPlan& plan, const RunFileCell& cell) {
+  std::error_code ec;
+  if (plan.force || !fs::exists(cell.file, ec)) return std::nullopt;
+  try {
+    auto prev = nlohmann::ordered_json::parse(ReadFile(cell.file));
+    // Same configuration, image lists, cache/vocabulary/PCA files and ground truth: nothing to recompute.
+    if (prev.value("run_id", "") == cell.run_id) return prev;
+  } catch (const std::exception&) {
+    LogWarn("'{}' is not a usable result; recomputing it", cell.file.string());
+  }
+  return std::nullopt;
+}
+
+CellResult ComputeCell(const RunPlan& plan, const RunFileCell& cell) {
+  LogInfo("{}: {}", cell.label, cell.config.CanonicalString());
+  RunOptions cro = plan.run_options;
+  cro.output.clear();  // written below, with the label
+  TakeWarnings();      // this cell's warnings only (the dataset's are added below)
+  RunOutput out = RunPipeline(plan.dataset, cell.config, plan.ctx, cro);
+  nlohmann::ordered_json j;
+  j["label"] = cell.label;
+  j["experiment"] = plan.name;
+  for (auto& [k, v] : out.result.items()) j[k] = v;
+  nlohmann::ordered_json warnings = plan.dataset_warnings;
+  for (const auto& w : j["warnings"]) warnings.push_back(w);
+  j["warnings"] = warnings;
+  WriteFileAtomic(cell.file, j.dump(1) + "\n");
+  LogInfo("{}: {}", cell.label, FormatRecallLine(j));
+  CellResult r;
+  r.label = cell.label;
+  r.file = cell.file;
+  r.result = std::move(j);
+  return r;
+}
+
+RunFileSummary RunConfigFile(const RunFileOptions& o) {
+  const RunPlan plan = PlanRunFile(o);
+  RunFileSummary summary;
+  summary.name = plan.name;
+  summary.dataset = plan.dataset.name;
+  summary.out_dir = plan.out_dir;
+  for (const auto& cell : plan.cells) {
+    if (auto prev = CurrentResult(plan, cell)) {
+      LogInfo("{}: result exists ({}), not recomputed", cell.label, cell.file.string());
+      CellResult r;
+      r.label = cell.label;
+      r.file = cell.file;
+      r.result = std::move(*prev);
+      r.reused = true;
+      summary.cells.push_back(std::move(r));
+      continue;
     }
-    LogInfo("{}: {}", cell.label, canonical);
-    RunOptions cro = ro;
-    cro.output.clear();  // written below, with the label
-    TakeWarnings();      // this cell's warnings only (the dataset's are added below)
-    RunOutput out = RunPipeline(ds, cell.config, ctx, cro);
-    nlohmann::ordered_json j;
-    j["label"] = cell.label;
-    j["experiment"] = summary.name;
-    for (auto& [k, v] : out.result.items()) j[k] = v;
-    nlohmann::ordered_json warnings = dataset_warnings;
-    for (const auto& w : j["warnings"]) warnings.push_back(w);
-    j["warnings"] = warnings;
-    WriteFileAtomic(r.file, j.dump(1) + "\n");
-    LogInfo("{}: {}", cell.label, FormatRecallLine(j));
-    r.result = std::move(j);
-    summary.cells.push_back(std::move(r));
+    summary.cells.push_back(ComputeCell(plan, cell));
   }
   summary.table = RecallTable(summary.cells);
   return summary;

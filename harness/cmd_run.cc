@@ -31,7 +31,8 @@ Command RunCommand() {
             return [o, shard] {
               if (!shard->empty()) {
                 const Shard s = ParseShard(*shard);
-                const ShardReport r = RunShard(PlanRunFile(*o), s);
+                const RunPlan plan = PlanRunFile(*o);
+                const ShardReport r = RunShard(RunFileShardWork(plan), s);
                 LogInfo("shard {}/{}: done: computed {} of the {} units left, {} of its own done by other pieces, "
                         "waited {:.1f} s", s.index, s.count, r.computed, r.units, r.done_by_others, r.waited_seconds);
                 return 0;

@@ -52,8 +52,8 @@ struct Unit {
 
 class ShardRunner {
  public:
-  ShardRunner(const RunPlan& plan, Shard shard) : plan_(plan), shard_(shard) {
-    if (plan.run_options.work_dir.empty()) ThrowConfig("--shard needs a work directory shared by the pieces");
+  ShardRunner(const ShardWork& work, Shard shard) : work_(work), shard_(shard) {
+    if (work.run_options.work_dir.empty()) ThrowConfig("--shard needs a work directory shared by the pieces");
     Build();
   }
 
@@ -138,15 +138,14 @@ class ShardRunner {
 
  private:
   void Build() {
-    const Dataset& ds = plan_.dataset;
     const int n = shard_.count;
     std::map<fs::path, size_t> pca_unit;
     std::map<fs::path, std::vector<size_t>> range_units;
     int pcas = 0, cells = 0;
-    for (size_t c = 0; c < plan_.cells.size(); ++c) {
-      const RunFileCell& cell = plan_.cells[c];
-      if (CurrentResult(plan_, cell)) continue;
-      const ArtefactDirs dirs = CellArtefactDirs(ds, cell.config, plan_.ctx, plan_.run_options.work_dir);
+    for (size_t c = 0; c < work_.cells.size(); ++c) {
+      const ShardCell& cell = work_.cells[c];
+      if (cell.current()) continue;
+      const ArtefactDirs dirs = CellArtefactDirs(*cell.dataset, cell.config, work_.ctx, work_.run_options.work_dir);
       std::vector<size_t> deps;
       if (cell.config.pca.enabled && cell.config.pca.model.empty()) {  // a PCA to fit (SPEC 1.4)
         auto [it, fresh] = pca_unit.emplace(dirs.pca, units_.size());
@@ -167,7 +166,7 @@ class ShardRunner {
         }
       deps.insert(deps.end(), rit->second.begin(), rit->second.end());
       // The search results are shared by the cells of one descriptor key: one search at a time.
-      Unit u{Kind::kCell, c, 0, dirs, {plan_.run_options.work_dir / "locks" / (cell.file.filename().string() + ".lock"),
+      Unit u{Kind::kCell, c, 0, dirs, {work_.run_options.work_dir / "locks" / (cell.lock_name + ".lock"),
                                            dirs.descriptors / "search.lock"}, deps,
              cells++ % n, fmt::format("cell '{}'", cell.label)};
       units_.push_back(std::move(u));
@@ -180,7 +179,7 @@ class ShardRunner {
   }
 
   bool Done(const Unit& u) const {
-    const Dataset& ds = plan_.dataset;
+    const Dataset& ds = *work_.cells[u.cell].dataset;
     switch (u.kind) {
       case Kind::kPca:
         return fs::exists(u.dirs.pca / "pca.pkl") && fs::exists(u.dirs.pca / "pca.json");
@@ -191,34 +190,35 @@ class ShardRunner {
                DescriptorPartsCover(u.dirs.descriptors, "q", q.begin, q.end, nq);
       }
       case Kind::kCell:
-        return CurrentResult(plan_, plan_.cells[u.cell]).has_value();
+        return work_.cells[u.cell].current();
     }
     return false;
   }
 
   void Compute(const Unit& u) {
-    const RunFileCell& cell = plan_.cells[u.cell];
+    const ShardCell& cell = work_.cells[u.cell];
+    const Dataset& ds = *cell.dataset;
     LogInfo("shard {}/{}: computing {}", shard_.index, shard_.count, u.name);
-    RunOptions ro = plan_.run_options;
+    RunOptions ro = work_.run_options;
     ro.output.clear();
     switch (u.kind) {
       case Kind::kPca:
         ro.until = RunOptions::Until::kPca;
-        RunPipeline(plan_.dataset, cell.config, plan_.ctx, ro);
+        RunPipeline(ds, cell.config, work_.ctx, ro);
         break;
       case Kind::kRange:
         ro.until = RunOptions::Until::kDescriptors;
-        ro.db_range = ShardRange(static_cast<int64_t>(plan_.dataset.db_images.size()), u.range, shard_.count);
-        ro.q_range = ShardRange(static_cast<int64_t>(plan_.dataset.q_images.size()), u.range, shard_.count);
-        RunPipeline(plan_.dataset, cell.config, plan_.ctx, ro);
+        ro.db_range = ShardRange(static_cast<int64_t>(ds.db_images.size()), u.range, shard_.count);
+        ro.q_range = ShardRange(static_cast<int64_t>(ds.q_images.size()), u.range, shard_.count);
+        RunPipeline(ds, cell.config, work_.ctx, ro);
         break;
       case Kind::kCell:
-        ComputeCell(plan_, cell);
+        cell.compute();
         break;
     }
   }
 
-  const RunPlan& plan_;
+  const ShardWork& work_;
   Shard shard_;
   std::vector<Unit> units_;
   std::set<size_t> computed_;
@@ -227,10 +227,21 @@ class ShardRunner {
 
 }  // namespace
 
-ShardReport RunShard(const RunPlan& plan, Shard shard) {
-  if (plan.force) ThrowConfig("--shard with --force: pieces would delete each other's artefacts; remove the work directory instead");
-  ShardRunner runner(plan, shard);
+ShardReport RunShard(const ShardWork& work, Shard shard) {
+  ShardRunner runner(work, shard);
   return runner.Run();
+}
+
+ShardWork RunFileShardWork(const RunPlan& plan) {
+  if (plan.force) ThrowConfig("--shard with --force: pieces would delete each other's artefacts; remove the work directory instead");
+  ShardWork w;
+  w.ctx = plan.ctx;
+  w.run_options = plan.run_options;
+  for (const auto& c : plan.cells)
+    w.cells.push_back({c.label, &plan.dataset, c.config, c.file.filename().string(),
+                       [&plan, &c] { return CurrentResult(plan, c).has_value(); },
+                       [&plan, &c] { ComputeCell(plan, c); }});
+  return w;
 }
 
 }  // namespace vpr

@@ -14,6 +14,7 @@
 // directory (the merge) finds every result current and computes nothing.
 #pragma once
 
+#include <functional>
 #include <string>
 
 #include "experiment/run_file.h"
@@ -34,6 +35,24 @@ struct ShardReport {
   double waited_seconds = 0; // time spent waiting for units locked by other pieces
 };
 
-ShardReport RunShard(const RunPlan& plan, Shard shard);
+// The cells a sharded run may compute, whatever file format listed them (run files here; experiment files
+// through the experiment runner).
+struct ShardCell {
+  std::string label;
+  const Dataset* dataset = nullptr;
+  PipelineConfig config;
+  std::string lock_name;           // unique per cell: names its lock file
+  std::function<bool()> current;   // whether its result exists and is current
+  std::function<void()> compute;   // computes it and writes its result
+};
+struct ShardWork {
+  DatasetContext ctx;
+  RunOptions run_options;          // work_dir (shared by the pieces), threads
+  std::vector<ShardCell> cells;
+};
+
+ShardReport RunShard(const ShardWork& work, Shard shard);
+// The cells of a run file (PlanRunFile); --force is refused (pieces would delete each other's artefacts).
+ShardWork RunFileShardWork(const RunPlan& plan);
 
 }  // namespace vpr

@@ -47,6 +47,11 @@ variants:
   return o;
 }
 
+ShardReport RunPiece(const RunFileOptions& o, Shard s) {
+  const RunPlan plan = PlanRunFile(o);
+  return RunShard(RunFileShardWork(plan), s);
+}
+
 void ExpectMergeReusesEverything(const RunFileOptions& o) {
   const RunFileSummary merged = RunConfigFile(o);
   ASSERT_EQ(merged.cells.size(), 3u);
@@ -86,14 +91,14 @@ TEST(Shard, SequentialPiecesEqualOneRun) {
   const RunFileOptions o = Experiment(dir, "sharded");
   int computed = 0;
   for (int i = 1; i <= 3; ++i) {
-    const ShardReport r = RunShard(PlanRunFile(o), {i, 3});
+    const ShardReport r = RunPiece(o, {i, 3});
     EXPECT_EQ(r.waited_seconds, 0.0);
     computed += r.computed;
   }
   // 2 PCA fits + 3 descriptor keys x 3 ranges + 3 cells, each computed once.
   EXPECT_EQ(computed, 2 + 9 + 3);
   // A piece run again finds its work done.
-  EXPECT_EQ(RunShard(PlanRunFile(o), {2, 3}).computed, 0);
+  EXPECT_EQ(RunPiece(o, {2, 3}).computed, 0);
   ExpectMergeReusesEverything(o);
   test::ExpectSameResults(dir / "sharded", dir / "local");
 }
@@ -104,7 +109,7 @@ TEST(Shard, MergeComputesOnlyWhatAMissingPieceLeft) {
   const RunFileOptions o = Experiment(dir, "sharded");
   // Piece 2 of 4 never runs: the pieces that need its descriptor ranges compute them, its own cells stay
   // missing, and the merge computes just those cells from the artefacts.
-  for (int i : {1, 3, 4}) RunShard(PlanRunFile(o), {i, 4});
+  for (int i : {1, 3, 4}) RunPiece(o, {i, 4});
   EXPECT_FALSE(fs::exists(dir / "sharded" / "segvlad_o3.json"));  // cell 2 belongs to piece 2
   const RunFileSummary merged = RunConfigFile(o);
   ASSERT_EQ(merged.cells.size(), 3u);
@@ -148,7 +153,7 @@ TEST(Shard, ForceIsRefused) {
   const fs::path dir = test::TempDir();
   RunFileOptions o = Experiment(dir, "sharded");
   o.force = true;
-  EXPECT_THROW_WITH(RunShard(PlanRunFile(o), {1, 2}), "--force");
+  EXPECT_THROW_WITH(RunPiece(o, {1, 2}), "--force");
 }
 
 TEST(FileLock, ExclusiveLocksConflictUntilReleased) {

@@ -10,4 +10,4 @@ target_link_libraries(bench_pca_fit PRIVATE vpr_aggregate CLI11::CLI11)
 
 # (b) per-image SuperSegment VLAD + PCA on the Pitts30K-shaped synthetic preset vs the sgemm lower bound.
 add_executable(bench_aggregate aggregate_bench.cc)
-target_link_libraries(bench_aggregate PRIVATE vpr_experiment vpr_synth CLI11::CLI11)
+target_link_libraries(bench_aggregate PRIVATE vpr_describe vpr_synth CLI11::CLI11)

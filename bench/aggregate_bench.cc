@@ -12,7 +12,7 @@
 
 #include "aggregate/pca.h"
 #include "aggregate/vlad.h"
-#include "experiment/describe.h"
+#include "describe/describer.h"
 #include "synth/synth.h"
 #include "util/blas.h"
 #include "util/memory.h"
@@ -107,13 +107,12 @@ int main(int argc, char** argv) {
   pca.explained_variance.assign(components, 1.0f);
   pca.solver = "random";
 
-  vpr::PipelineConfig cfg;
+  vpr::DescribeOptions cfg;
   cfg.regions.order = order;
-  cfg.pca.components = components;
   const vpr::GridMapping grid(so.width, so.height, so.SamWidth(), so.SamHeight());
-  vpr::PipelineConfig cfg32 = cfg;
-  cfg32.pca.precision = "float32";
-  const vpr::ImageDescriber d64(cfg, grid, vocab, &pca), d32(cfg32, grid, vocab, &pca);
+  vpr::DescribeOptions cfg32 = cfg;
+  cfg32.precision = vpr::PcaPrecision::kFloat32;
+  const vpr::ImageDescriber d64(cfg, grid, &vocab, &pca, dim), d32(cfg32, grid, &vocab, &pca, dim);
   constexpr size_t kGroup = 4;  // as experiment/pipeline.cc: one PCA product per group of 4 images
 
   // Stage times on one thread (BLAS single-threaded), best of reps.
@@ -130,7 +129,7 @@ int main(int argc, char** argv) {
       std::vector<vpr::ImageDescription> group;
       for (size_t i = g0; i < std::min(names.size(), g0 + kGroup); ++i) {
         auto t = Clock::now();
-        const vpr::RegionSet R = d64.Regions(masks[i]);
+        const vpr::RegionSet R = d64.Regions(vpr::MasksInput(masks[i]));
         a += Since(t);
         t = Clock::now();
         const vpr::AssignedFeatures af = vpr::AssignFeatures(feats[i], vocab);
@@ -139,7 +138,7 @@ int main(int argc, char** argv) {
         vpr::ImageDescription desc;
         desc.dim = components;
         desc.num_segments = R.rows();
-        desc.vlad = vpr::HardVlad(af, R);
+        desc.raw = vpr::HardVlad(af, R);
         c += Since(t);
         const double S = R.rows(), N = af.num_patches;
         flops += 2 * N * dim * vocab.num_clusters + 2 * S * N * dim + 2 * S * double(V) * components;
@@ -149,7 +148,7 @@ int main(int argc, char** argv) {
       std::vector<vpr::ImageDescription*> ptrs;
       for (auto& x : group) ptrs.push_back(&x);
       auto t = Clock::now();
-      d32.Project(ptrs, /*keep_vlad=*/true);
+      d32.Project(ptrs, /*keep_raw=*/true);
       p32 += Since(t);
       t = Clock::now();
       d64.Project(ptrs);
@@ -169,7 +168,7 @@ int main(int argc, char** argv) {
       vpr::ParallelFor((names.size() + kGroup - 1) / kGroup, threads, [&](size_t g, int) {
         std::vector<vpr::ImageDescription> group;
         for (size_t i = g * kGroup; i < std::min(names.size(), (g + 1) * kGroup); ++i)
-          group.push_back(d.DescribeVlad(masks[i], feats[i], false));
+          group.push_back(d.DescribeRaw(vpr::MasksInput(masks[i]), feats[i], false));
         std::vector<vpr::ImageDescription*> ptrs;
         for (auto& x : group) ptrs.push_back(&x);
         d.Project(ptrs);

@@ -292,7 +292,7 @@ int main(int argc, char** argv) {
     const bool reset = ResetPeak();
     vpr::PcaFitOptions o;
     o.n_components = k;
-    o.solver = solvers[si];
+    o.solver = vpr::ParseEnum<vpr::PcaSolver>(solvers[si], "--solver");
     o.power_iterations = power_iterations;
     o.oversamples = oversamples;
     o.threads = threads;

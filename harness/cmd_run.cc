@@ -4,6 +4,7 @@
 #include <map>
 
 #include "commands.h"
+#include "experiment/config.h"
 #include "experiment/run_file.h"
 #include "util/log.h"
 
@@ -13,6 +14,7 @@ Command RunCommand() {
   return {"run", "Run a pipeline configuration (and its variants) on a dataset; write JSON results, print Recall@K",
           [](CLI::App& sub) -> std::function<int()> {
             auto o = std::make_shared<RunFileOptions>();
+            sub.footer("\n" + ConfigKeysHelp());  // the struct's defaults, from the field table
             sub.add_option("config", o->config, "Run configuration YAML (see docs/config.md)")->required();
             sub.add_option("--data-root", o->data_root, "Data root (default: $VPRBENCH_DATA, else the config's folder)");
             sub.add_option("--vocab-root", o->vocab_root, "Vocabulary root (default: $VPRBENCH_VOCAB_ROOT or <data root>/cache/vocabulary/dinov2_vitg14/l31_value_c32)");

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   vpr::KeepFreedMemory();
   CLI::App app{"vprbench: reproduce SegVLAD (Revisit Anything, ECCV 2024) from its original cache files"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", "vprbench " VPRBENCH_VERSION);  // the CMake project version
   bool quiet = false, verbose = false;
   app.add_flag("-q,--quiet", quiet, "Only errors and warnings");
   app.add_flag("-v,--verbose", verbose, "Debug output");

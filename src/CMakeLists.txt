@@ -1,5 +1,5 @@
-# One library per concept; data flows one way (util <- io <- segments <- aggregate <- search <- rank <- eval
-# <- datasets <- experiment <- report). synth writes the original cache layout through io.
+# One library per concept; data flows one way (util -> io -> segments/aggregate/search/rank/eval ->
+# datasets/synth -> describe -> experiment -> report/harness). synth writes the original cache layout through io.
 add_subdirectory(util)
 add_subdirectory(io)
 add_subdirectory(segments)
@@ -9,5 +9,6 @@ add_subdirectory(rank)
 add_subdirectory(eval)
 add_subdirectory(datasets)
 add_subdirectory(synth)
+add_subdirectory(describe)
 add_subdirectory(experiment)
 add_subdirectory(report)

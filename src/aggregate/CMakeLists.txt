@@ -1,1 +1,1 @@
-vpr_add_library(vpr_aggregate SOURCES pca.cc vocabulary.cc vlad.cc DEPS vpr_util vpr_io vpr_segments vpr_blas Eigen3::Eigen)
+vpr_add_library(vpr_aggregate SOURCES pca.cc vocabulary.cc vlad.cc aggregator.cc DEPS vpr_util vpr_io vpr_segments vpr_blas Eigen3::Eigen)

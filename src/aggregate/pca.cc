@@ -593,9 +593,6 @@ void PcaTransform(const PcaModel& m, const float* x, int64_t n, float* out, PcaP
 
 void PcaFitOptions::Check() const {
   if (n_components < 1) ThrowConfig("pca.n_components = {}: expected >= 1", n_components);
-  if (solver != "auto" && solver != "exact" && solver != "exact-gram" && solver != "exact-covariance" &&
-      solver != "randomized")
-    ThrowConfig("pca.solver = '{}': expected one of auto, exact, exact-gram, exact-covariance, randomized", solver);
   if (power_iterations < 0 || power_iterations > 100)
     ThrowConfig("pca.power_iterations = {}: expected 0..100", power_iterations);
   if (oversamples < -1) ThrowConfig("pca.oversamples = {}: expected >= 0, or -1 for auto", oversamples);
@@ -612,13 +609,14 @@ PcaModel FitPca(float* X, int64_t n, int64_t d, const PcaFitOptions& o, PcaFitRe
   const int64_t k = o.n_components, mn = std::min(n, d);
   if (k > mn)
     ThrowConfig("pca.n_components = {} exceeds min(n_samples, n_features) = min({}, {}) = {}", k, n, d, mn);
-  const bool exact = o.solver.rfind("exact", 0) == 0 || (o.solver == "auto" && mn <= o.exact_max_dim);
-  const bool gram = o.solver == "exact-gram" || (o.solver != "exact-covariance" && n <= d);
+  const bool exact = o.solver == PcaSolver::kExact || o.solver == PcaSolver::kExactGram ||
+                     o.solver == PcaSolver::kExactCovariance || (o.solver == PcaSolver::kAuto && mn <= o.exact_max_dim);
+  const bool gram = o.solver == PcaSolver::kExactGram || (o.solver != PcaSolver::kExactCovariance && n <= d);
   const int64_t exact_dim = gram ? n : d;
   if (exact && exact_dim > kExactHardLimit)
     ThrowConfig("pca.solver = '{}' needs a float64 {} x {} {} matrix (n_samples = {}, n_features = {}); the limit is "
                 "{}: use 'randomized'",
-                o.solver, exact_dim, exact_dim, gram ? "Gram" : "covariance", n, d, kExactHardLimit);
+                EnumName(o.solver), exact_dim, exact_dim, gram ? "Gram" : "covariance", n, d, kExactHardLimit);
   const int threads = ResolveThreads(o.threads);
   // BLAS and LAPACK run single-threaded; parallelism comes from our fixed partitions (DetGemm, ForChunks), so
   // the model is bitwise the same at any thread count.

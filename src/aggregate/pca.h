@@ -30,6 +30,8 @@
 
 #include "io/sklearn_pca.h"
 
+#include "util/enum.h"
+
 namespace vpr {
 
 struct PcaModel {
@@ -56,6 +58,22 @@ struct PcaModel {
 enum class PcaPrecision {
   kFloat32,  // centring in float32 (or rounded once to float32), sgemm, float32 whitening
   kFloat64,  // the reference's arithmetic: float64 (x - mean_) @ components_.T / sqrt(ev), float64 L2 norm
+};
+template <>
+struct EnumNames<PcaPrecision> {
+  static constexpr std::pair<PcaPrecision, std::string_view> kNames[] = {{PcaPrecision::kFloat32, "float32"},
+                                                                         {PcaPrecision::kFloat64, "float64"}};
+};
+
+// PcaFitOptions::solver (see there).
+enum class PcaSolver { kAuto, kExact, kExactGram, kExactCovariance, kRandomized };
+template <>
+struct EnumNames<PcaSolver> {
+  static constexpr std::pair<PcaSolver, std::string_view> kNames[] = {{PcaSolver::kAuto, "auto"},
+                                                                      {PcaSolver::kExact, "exact"},
+                                                                      {PcaSolver::kExactGram, "exact-gram"},
+                                                                      {PcaSolver::kExactCovariance, "exact-covariance"},
+                                                                      {PcaSolver::kRandomized, "randomized"}};
 };
 
 // The transform of SPEC 1.4 followed (optionally) by the row L2 normalisation of the reference's
@@ -101,7 +119,7 @@ struct PcaFitOptions {
   // randomized: subspace iteration (Halko, Martinsson & Tropp 2011, Alg. 4.4) with a seeded Gaussian test
   //   matrix of n_components + oversamples columns, `power_iterations` passes of X^T then X, each followed by
   //   a float64 Householder QR; products in float32 sgemm on the caller's buffer.
-  std::string solver = "auto";
+  PcaSolver solver = PcaSolver::kAuto;
   // Subspace-iteration passes and oversampling. The eigenvalues of the trailing components converge like
   // (S_{k+p+1} / S_k)^(4q+2) (measured on the fixture); VLAD spectra decay slowly (fixture order 0:
   // S_64 / S_32 = 0.81), so the defaults are generous: l = k + p = 2k columns (about the cost optimum) and
@@ -112,6 +130,7 @@ struct PcaFitOptions {
   int threads = 0;           // 0 = ResolveThreads default; BLAS and our own loops
   int64_t exact_max_dim = 8000;
   void Check() const;  // throws ConfigError naming the key and the value
+  bool operator==(const PcaFitOptions&) const = default;
 };
 
 // Largest min(n, d) the exact solver accepts (its float64 min(n,d)^2 matrix is 3.2 GB here).

@@ -1,3 +1,5 @@
+// RunPipeline as a sequence of named stages (preflight, vocabulary, PCA, describe, search, rank, evaluate,
+// result), each a function of the run's state that reads like the paper's pipeline (SPEC section 2).
 #include "experiment/pipeline.h"
 
 #include <algorithm>
@@ -8,8 +10,8 @@
 
 #include "aggregate/pca.h"
 #include "aggregate/vocabulary.h"
+#include "describe/describer.h"
 #include "eval/revisitop.h"
-#include "experiment/describe.h"
 #include "io/caches.h"
 #include "io/sklearn_pca.h"
 #include "search/index.h"
@@ -21,11 +23,113 @@
 #include "util/strings.h"
 #include "util/thread_pool.h"
 
+#ifndef VPRBENCH_VERSION
+#error "VPRBENCH_VERSION comes from the CMake project version"
+#endif
+
 namespace vpr {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using Json = nlohmann::ordered_json;
 double Seconds(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Bump when the artefact format or the descriptor arithmetic changes: old artefacts are then not reused.
+// v2: the canonical string (and so the artefact keys) is generated from the field table.
+constexpr const char* kArtefactVersion = "artefacts-v2";
+
+// ---------------- identities (what artefacts and results depend on) ----------------
+
+std::string FileStamp(const fs::path& p) {
+  if (p.empty()) return "-";
+  std::error_code ec;
+  const auto size = fs::file_size(p, ec);
+  const auto t = fs::last_write_time(p, ec).time_since_epoch().count();
+  // weakly_canonical: "root/./out/x.h5" and "root/out/x.h5" are the same file.
+  return fmt::format("{}:{}:{}", fs::weakly_canonical(fs::absolute(p), ec).string(), size, t);
+}
+
+// The files a configuration reads besides the caches: the vocabulary, the PCA model, precomputed descriptors.
+struct InputFiles {
+  fs::path vocabulary, pca_model, descriptors;
+};
+
+// What the artefacts depend on besides the configuration: the image lists, the cache files and InputFiles.
+std::string DatasetIdentity(const Dataset& ds, const CacheFiles& files, const InputFiles& in) {
+  return fmt::format("{}|{}|{}|{}|{}x{}|{}x{}|{}|{}|{}|{}|{}|{}{}", kArtefactVersion, ds.name,
+                     HexKey(Join(ds.db_images, "\n")), HexKey(Join(ds.q_images, "\n")), ds.image_width,
+                     ds.image_height, ds.sam_width, ds.sam_height, FileStamp(files.db_masks), FileStamp(files.q_masks),
+                     FileStamp(files.db_features), FileStamp(files.q_features), FileStamp(in.vocabulary),
+                     FileStamp(in.pca_model), in.descriptors.empty() ? std::string() : fmt::format("|{}", FileStamp(in.descriptors)));
+}
+
+std::string GroundTruthKey(const Dataset& ds) {
+  std::string s = fmt::format("{}|{}|{}|{}|", ds.gt.rule, ds.gt.radius, ds.queries_without_positives, ds.evaluation);
+  for (size_t q = 0; q < ds.gt.positives.size(); ++q) {
+    s += fmt::format("{};", fmt::join(ds.gt.positives[q], ","));
+    if (q < ds.gt.junk.size() && !ds.gt.junk[q].empty()) s += fmt::format("j{};", fmt::join(ds.gt.junk[q], ","));
+  }
+  for (const auto& o : ds.objects) s += fmt::format("o{}:{};", o.id, HexKey(std::string(o.mask.begin(), o.mask.end())));
+  return HexKey(s);
+}
+
+// The one definition of a result's run_id.
+std::string RunIdOf(const std::string& dataset_identity, const Dataset& ds, const PipelineConfig& cfg) {
+  return HexKey(dataset_identity + "#" + GroundTruthKey(ds) + "#" + cfg.CanonicalString());
+}
+
+InputFiles ResolveInputs(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx) {
+  InputFiles in;
+  if (cfg.aggregation.UsesVocabulary() && cfg.regions.source != RegionSourceKind::kPrecomputed) {
+    const std::string& v = cfg.vocabulary;
+    if (v != "domain" && v != "map" && fs::path(v).is_relative() &&
+        (v.find('/') != std::string::npos || EndsWith(v, ".pt")))
+      in.vocabulary = ResolveDatasetPath(v, ds);
+    else
+      in.vocabulary = ResolveVocabulary(ds, v, cfg.backbone, ctx);
+  }
+  if (cfg.pca.enabled && !cfg.pca.model.empty()) in.pca_model = ResolveDatasetPath(cfg.pca.model, ds);
+  if (cfg.regions.source == RegionSourceKind::kPrecomputed) in.descriptors = ResolveDatasetPath(cfg.regions.descriptors, ds);
+  return in;
+}
+
+// ---------------- the run's state, filled stage by stage ----------------
+
+struct SplitInput {
+  std::string split;  // "database" / "query"
+  const std::vector<std::string>* names = nullptr;
+  const MaskCache* masks = nullptr;       // null when the split's region source reads no masks
+  const FeatureCache* features = nullptr;
+  const std::vector<OoiObject>* objects = nullptr;  // object queries: objects[i] belongs to image i
+  int feature_dim = 0;                               // D, checked on every image read
+};
+
+struct Run {
+  Run(const Dataset& d, const PipelineConfig& c, const RunOptions& o) : ds(d), cfg(c), opt(o) {}
+  const Dataset& ds;
+  const PipelineConfig& cfg;
+  const RunOptions& opt;
+  int threads = 1;
+  Json times = Json::object();
+  CacheFiles files;
+  InputFiles inputs;
+  std::optional<MaskCache> db_masks, q_masks;
+  std::optional<FeatureCache> db_features, q_features;
+  std::optional<GridMapping> grid;
+  int feature_dim = 0;
+  std::optional<Vocabulary> vocab;
+  std::string identity;
+  fs::path key_dir, pca_dir;
+  std::optional<PcaModel> pca;
+  Json pca_info = nullptr;
+  SplitInput db_in, q_in;
+  RunOutput out;
+  std::unique_ptr<Index> index;
+  double search_seconds = 0;
+  int rank_top_k = 0;
+  RecallOptions recall_options;
+  Json revisitop = nullptr;
+};
 
 // Every listed image must be in both caches of its split; say which are missing, where.
 void CheckNames(const std::string& split, const std::vector<std::string>& names, const MaskCache* masks,
@@ -52,70 +156,94 @@ void CheckNames(const std::string& split, const std::vector<std::string>& names,
   report(f, features.path(), "features", masks ? &m : nullptr, masks ? masks->path() : fs::path());
 }
 
-std::string FileStamp(const fs::path& p) {
-  std::error_code ec;
-  const auto size = fs::file_size(p, ec);
-  const auto t = fs::last_write_time(p, ec).time_since_epoch().count();
-  // weakly_canonical: "root/./out/x.h5" and "root/out/x.h5" are the same file.
-  return fmt::format("{}:{}:{}", fs::weakly_canonical(fs::absolute(p), ec).string(), size, t);
-}
+// ---------------- stage 1: preflight ----------------
 
-// Bump when the artefact format or the descriptor arithmetic changes: old artefacts are then not reused.
-constexpr const char* kArtefactVersion = "artefacts-v1";
-
-// What the artefacts depend on besides the configuration: the image lists, the cache files, the vocabulary
-// and the PCA model file.
-std::string DatasetIdentity(const Dataset& ds, const CacheFiles& files, const fs::path& vocab, const fs::path& pca_model) {
-  return fmt::format("{}|{}|{}|{}|{}x{}|{}x{}|{}|{}|{}|{}|{}|{}", kArtefactVersion, ds.name,
-                     HexKey(Join(ds.db_images, "\n")), HexKey(Join(ds.q_images, "\n")), ds.image_width,
-                     ds.image_height, ds.sam_width, ds.sam_height, FileStamp(files.db_masks), FileStamp(files.q_masks),
-                     FileStamp(files.db_features), FileStamp(files.q_features), FileStamp(vocab),
-                     pca_model.empty() ? std::string("-") : FileStamp(pca_model));
-}
-
-std::string GroundTruthKey(const Dataset& ds) {
-  std::string s = fmt::format("{}|{}|{}|{}|", ds.gt.rule, ds.gt.radius, ds.queries_without_positives, ds.evaluation);
-  for (size_t q = 0; q < ds.gt.positives.size(); ++q) {
-    s += fmt::format("{};", fmt::join(ds.gt.positives[q], ","));
-    if (q < ds.gt.junk.size() && !ds.gt.junk[q].empty()) s += fmt::format("j{};", fmt::join(ds.gt.junk[q], ","));
+// Opens the caches, checks image lists, ground truth and grid sizes on the first image of each split: wrong
+// inputs fail now, not after an hour of descriptors. The masks caches are opened only for the sources that
+// read them (the global baseline's need not exist).
+void Preflight(Run& r, const DatasetContext& ctx) {
+  const auto t0 = Clock::now();
+  const Dataset& ds = r.ds;
+  r.files = ds.Caches(r.cfg.backbone);
+  r.inputs = ResolveInputs(ds, r.cfg, ctx);
+  const bool object = r.cfg.regions.source == RegionSourceKind::kObject;
+  if (object && ds.objects.size() != ds.q_images.size())
+    ThrowConfig("regions.source: object needs a dataset of object queries (adapter 'ooi'); dataset '{}' has {} objects "
+                "for {} queries",
+                ds.name, ds.objects.size(), ds.q_images.size());
+  if (r.cfg.DescribeFor(false).regions.ReadsMasks()) r.db_masks.emplace(r.files.db_masks);
+  if (r.cfg.DescribeFor(true).regions.ReadsMasks()) r.q_masks.emplace(r.files.q_masks);
+  r.db_features.emplace(r.files.db_features, r.files.features_dataset);
+  r.q_features.emplace(r.files.q_features, r.files.features_dataset);
+  CheckNames("database", ds.db_images, r.db_masks ? &*r.db_masks : nullptr, *r.db_features, ds.name);
+  CheckNames("query", ds.q_images, r.q_masks ? &*r.q_masks : nullptr, *r.q_features, ds.name);
+  if (ds.gt.num_queries() != ds.q_images.size())
+    ThrowInput("dataset '{}': the ground truth has {} queries but there are {} query images", ds.name,
+               ds.gt.num_queries(), ds.q_images.size());
+  r.grid.emplace(ds.image_width, ds.image_height, ds.sam_width, ds.sam_height);
+  for (const FeatureCache* f : {&*r.db_features, &*r.q_features}) {
+    const std::string& first = f == &*r.db_features ? ds.db_images.front() : ds.q_images.front();
+    const auto [D, h, w] = f->Shape(first);
+    if (h != r.grid->grid_h() || w != r.grid->grid_w())
+      ThrowInput("dataset '{}': the feature grid of image '{}' in '{}' is {}x{} (h x w), but image_size {}x{} gives {}x{}",
+                 ds.name, first, f->path().string(), h, w, ds.image_width, ds.image_height, r.grid->grid_h(),
+                 r.grid->grid_w());
+    if (r.feature_dim != 0 && D != r.feature_dim)
+      ThrowInput("dataset '{}': database features have D={} but query features in '{}' have D={}", ds.name,
+                 r.feature_dim, f->path().string(), D);
+    r.feature_dim = static_cast<int>(D);
   }
-  return HexKey(s);
+  r.db_in = {"database", &ds.db_images, r.db_masks ? &*r.db_masks : nullptr, &*r.db_features, nullptr, r.feature_dim};
+  r.q_in = {"query", &ds.q_images, r.q_masks ? &*r.q_masks : nullptr, &*r.q_features, object ? &ds.objects : nullptr,
+            r.feature_dim};
+  r.times["open"] = Seconds(t0);
 }
 
-fs::path ResolvedVocabulary(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx) {
-  const std::string& v = cfg.vocabulary;
-  if (v != "domain" && v != "map" && fs::path(v).is_relative() &&
-      (v.find('/') != std::string::npos || EndsWith(v, ".pt")))
-    return ResolveDatasetPath(v, ds);
-  return ResolveVocabulary(ds, v, cfg.backbone, ctx);
+// ---------------- stage 2: vocabulary (SPEC 1.3) ----------------
+
+void LoadVocabularyStage(Run& r) {
+  if (r.inputs.vocabulary.empty()) return;  // pooling aggregations and precomputed descriptors need none
+  r.vocab = Vocabulary::Load(r.inputs.vocabulary);
+  if (r.vocab->dim != r.feature_dim)
+    ThrowInput("dataset '{}': features in '{}' have D={} (image '{}'), but the vocabulary '{}' has D={}", r.ds.name,
+               r.db_features->path().string(), r.feature_dim, r.ds.db_images.front(), r.inputs.vocabulary.string(),
+               r.vocab->dim);
 }
 
-struct SplitInput {
-  std::string split;  // "database" / "query"
-  const std::vector<std::string>* names;
-  const MaskCache* masks;
-  const FeatureCache* features;
-};
+// The artefact folders: descriptors keyed by the dataset identity and the descriptor key, the fitted PCA by
+// the PCA key.
+void ArtefactDirs(Run& r) {
+  r.identity = DatasetIdentity(r.ds, r.files, r.inputs);
+  if (r.opt.work_dir.empty()) return;
+  r.key_dir = r.opt.work_dir / r.ds.name / HexKey(r.identity + "#" + r.cfg.DescriptorKey());
+  if (r.opt.fresh) fs::remove_all(r.key_dir);
+  EnsureDir(r.key_dir);
+  WriteFileAtomic(r.key_dir / "key.txt", r.identity + "\n" + r.cfg.DescriptorKey() + "\n");
+  r.pca_dir = r.opt.work_dir / r.ds.name / ("pca-" + HexKey(r.identity + "#" + r.cfg.PcaKey()));
+  if (r.opt.fresh) fs::remove_all(r.pca_dir);
+}
 
-// Reads image i of a split and computes its SuperSegment VLADs (steps 1-6); errors get the dataset, split and
-// image index prepended. Without a masks cache (the global AnyLoc baseline) only the features are read.
-ImageDescription DescribeOne(const SplitInput& in, size_t i, const Dataset& ds, const ImageDescriber& d,
-                             const Vocabulary& vocab) {
+// ---------------- describing images (steps 1-7) ----------------
+
+// Reads image i of a split and computes its raw descriptors (steps 1-6); errors get the dataset, split and
+// image index prepended. Sources without masks read only the features.
+ImageDescription DescribeOne(const SplitInput& in, size_t i, const Dataset& ds, const ImageDescriber& d) {
   const std::string& name = (*in.names)[i];
   try {
     ImageMasks masks;
     masks.image = name;
-    if (in.masks) {
-      masks = in.masks->Read(name, false, ds.sam_height, ds.sam_width);
-      if (masks.count() == 0) {
-        // SAM found nothing: the image has no segments (a query with none counts as a miss).
-        ImageDescription empty;
-        empty.dim = d.out_dim();
-        return empty;
-      }
+    if (in.masks) masks = in.masks->Read(name, false, ds.sam_height, ds.sam_width);
+    RegionInput ri = MasksInput(masks, static_cast<int64_t>(i));
+    ri.image = name;
+    if (in.objects) ri.object_mask = &(*in.objects)[i].mask;
+    if (in.masks && masks.count() == 0 && !ri.object_mask) {
+      // SAM found nothing: the image has no segments (a query with none counts as a miss).
+      ImageDescription empty;
+      empty.dim = d.out_dim();
+      return empty;
     }
-    const FeatureGrid f = in.features->Read(name, d.grid().grid_h(), d.grid().grid_w(), vocab.dim);
-    return d.DescribeVlad(masks, f, false);
+    const FeatureGrid f = in.features->Read(name, d.grid().grid_h(), d.grid().grid_w(), in.feature_dim);
+    return d.DescribeRaw(ri, f, false);
   } catch (const InputError& e) {
     ThrowInput("dataset '{}', {} image {} ('{}'): {}", ds.name, in.split, i, name, e.what());
   }
@@ -125,9 +253,8 @@ ImageDescription DescribeOne(const SplitInput& in, size_t i, const Dataset& ds, 
 // one PCA product per group. The grouping never depends on the thread count.
 constexpr size_t kGroup = 4;
 
-SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const ImageDescriber& d,
-                               const Vocabulary& vocab, const fs::path& dir, const std::string& prefix, int threads,
-                               int64_t part_bytes) {
+SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const ImageDescriber& d, const fs::path& dir,
+                               const std::string& prefix, int threads, int64_t part_bytes) {
   const int64_t n = static_cast<int64_t>(in.names->size());
   SplitDescriptors out;
   out.dim = d.out_dim();
@@ -150,7 +277,7 @@ SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const Im
       [&](size_t g, int) {
         auto& slot = slots[g % window];
         slot.clear();
-        for (size_t i = starts[g]; i < starts[g + 1]; ++i) slot.push_back(DescribeOne(in, i, ds, d, vocab));
+        for (size_t i = starts[g]; i < starts[g + 1]; ++i) slot.push_back(DescribeOne(in, i, ds, d));
         std::vector<ImageDescription*> ptrs;
         for (auto& r : slot) ptrs.push_back(&r);
         d.Project(ptrs);
@@ -176,50 +303,48 @@ SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const Im
   return out;
 }
 
-// SPEC 1.4: database SuperSegment descriptors (float32) for the PCA fit: per image a random subset of
+// SPEC 1.4: database descriptors (float32) for the PCA fit: per image a random subset of
 // int(S * min(1, max_samples / total)) segments, stopping after the image that reaches max_samples.
 // Subsets come from a per-image seeded shuffle (independent of the thread count); with ratio 1 all segments
 // are taken in their natural order.
-std::vector<float> SamplePcaTraining(const SplitInput& in, const Dataset& ds, const PipelineConfig& cfg,
-                                     const GridMapping& grid, const Vocabulary& vocab, int threads,
-                                     int64_t* n_samples, double* ratio_out) {
+std::vector<float> SamplePcaTraining(const Run& r, int64_t* n_samples, double* ratio_out) {
+  const SplitInput& in = r.db_in;
+  const PipelineConfig& cfg = r.cfg;
   const int64_t n = static_cast<int64_t>(in.names->size());
   int64_t total = 0;
   for (const auto& name : *in.names) total += in.masks ? in.masks->CountMasks(name) : 1;
-  if (total == 0) ThrowInput("dataset '{}': the database has no segments to fit a PCA on", ds.name);
+  if (total == 0) ThrowInput("dataset '{}': the database has no segments to fit a PCA on", r.ds.name);
   const double ratio = std::min(1.0, static_cast<double>(cfg.pca.max_samples) / static_cast<double>(total));
   *ratio_out = ratio;
-  PipelineConfig raw = cfg;
-  raw.pca.enabled = false;
-  ImageDescriber vlad_only(raw, grid, vocab, nullptr);
-  const int dim = vlad_only.out_dim();
+  const ImageDescriber raw(cfg.DescribeFor(false), *r.grid, r.vocab ? &*r.vocab : nullptr, nullptr, r.feature_dim);
+  const int dim = raw.out_dim();
   std::vector<float> X;
   int64_t accumulated = 0;
   std::atomic<bool> stop{false};
-  const size_t window = static_cast<size_t>(2 * threads);
+  const size_t window = static_cast<size_t>(2 * r.threads);
   std::vector<std::vector<float>> slots(window);
   // Exact bound: with ratio < 1 the per-image int(S * ratio) sum to at most max_samples.
   X.reserve(static_cast<size_t>(std::min(total, cfg.pca.max_samples)) * dim);
   Progress progress("PCA training descriptors", static_cast<size_t>(n));
   OrderedParallel(
-      static_cast<size_t>(n), threads, window,
+      static_cast<size_t>(n), r.threads, window,
       [&](size_t i, int) {
         slots[i % window].clear();
         if (stop) return;
-        const ImageDescription r = DescribeOne(in, i, ds, vlad_only, vocab);
-        const int S = r.num_segments;
+        const ImageDescription d = DescribeOne(in, i, r.ds, raw);
+        const int S = d.num_segments;
         const auto take = static_cast<int64_t>(static_cast<double>(S) * ratio);  // Python int() truncation
         std::vector<int> rows(S);
         for (int s = 0; s < S; ++s) rows[s] = s;
         if (ratio < 1.0) {
-          std::mt19937_64 rng(DeriveSeed(cfg.pca.seed, i));
+          std::mt19937_64 rng(DeriveSeed(cfg.pca.fit.seed, i));
           for (int s = S - 1; s > 0; --s) std::swap(rows[s], rows[rng() % static_cast<uint64_t>(s + 1)]);
         }
         auto& slot = slots[i % window];
         slot.resize(static_cast<size_t>(take) * dim);
         // float32, as the reference fits on gd.to(torch.float32)
         for (int64_t j = 0; j < take; ++j)
-          std::copy_n(r.vlad.data() + static_cast<size_t>(rows[j]) * dim, dim, slot.data() + j * dim);
+          std::copy_n(d.raw.data() + static_cast<size_t>(rows[j]) * dim, dim, slot.data() + j * dim);
       },
       [&](size_t i) {
         progress.Tick();
@@ -235,6 +360,275 @@ std::vector<float> SamplePcaTraining(const SplitInput& in, const Dataset& ds, co
   return X;
 }
 
+// ---------------- stage 3: PCA (SPEC 1.4 / step 7) ----------------
+
+// A fitted PCA is reused when both of its files are there and readable (pca.json is written first).
+bool ReuseFittedPca(Run& r) {
+  if (r.pca_dir.empty() || !fs::exists(r.pca_dir / "pca.pkl") || !fs::exists(r.pca_dir / "pca.json")) return false;
+  try {
+    r.pca_info = Json::parse(ReadFile(r.pca_dir / "pca.json"));
+    r.pca = PcaModel::FromSklearn(LoadSklearnPca(r.pca_dir / "pca.pkl"));
+    r.pca_info["reused"] = true;
+    r.pca_info["path"] = (r.pca_dir / "pca.pkl").string();
+    LogInfo("reusing the PCA fitted earlier ({})", (r.pca_dir / "pca.pkl").string());
+    return true;
+  } catch (const std::exception& e) {
+    LogWarn("the PCA artefact in '{}' is unusable ({}); fitting again", r.pca_dir.string(), e.what());
+    r.pca.reset();
+    return false;
+  }
+}
+
+void FitPcaStage(Run& r) {
+  const auto t0 = Clock::now();
+  int64_t n_samples = 0;
+  double ratio = 1.0;
+  std::vector<float> X = SamplePcaTraining(r, &n_samples, &ratio);
+  const double t_sample = Seconds(t0);
+  const auto t1 = Clock::now();
+  PcaFitOptions fo = r.cfg.pca.fit;
+  fo.threads = r.threads;
+  PcaFitReport report;
+  {
+    const ScopedBlasThreads blas_all(r.threads);  // one big fit: the solver blocks its products itself
+    const int64_t dim = static_cast<int64_t>(X.size() / std::max<int64_t>(n_samples, 1));
+    r.pca = FitPca(X.data(), n_samples, dim, fo, &report);
+  }
+  X = std::vector<float>();
+  const double t_fit = Seconds(t1);
+  r.pca_info = {{"source", "fit"},          {"samples", n_samples},       {"sampling_ratio", ratio},
+                {"seed", r.cfg.pca.fit.seed}, {"solver", report.solver},  {"components", r.pca->n_components},
+                {"sample_seconds", t_sample}, {"fit_seconds", t_fit}};
+  if (!r.pca_dir.empty()) {
+    WriteFileAtomic(r.pca_dir / "pca.json", r.pca_info.dump(2));
+    SaveSklearnPca(r.pca_dir / "pca.pkl", r.pca->ToSklearn());
+    r.pca_info["path"] = (r.pca_dir / "pca.pkl").string();
+  }
+  r.times["pca_sample"] = t_sample;
+  r.times["pca_fit"] = t_fit;
+}
+
+void PcaStage(Run& r) {
+  if (!r.cfg.pca.enabled) return;
+  const auto t0 = Clock::now();
+  const PcaConfig& p = r.cfg.pca;
+  if (!r.inputs.pca_model.empty()) {
+    r.pca = PcaModel::FromSklearn(LoadSklearnPca(r.inputs.pca_model));
+    // The configuration string must describe the model that is applied.
+    if (r.pca->n_components != p.fit.n_components || r.pca->whiten != p.fit.whiten)
+      ThrowConfig("pca.model '{}' has {} components, whiten={}; set pca.components: {} and pca.whiten: {} to apply it",
+                  r.inputs.pca_model.string(), r.pca->n_components, r.pca->whiten, r.pca->n_components, r.pca->whiten);
+    r.pca_info = {{"source", "file"}, {"path", r.inputs.pca_model.string()}, {"components", r.pca->n_components}};
+    r.times["pca_load"] = Seconds(t0);
+  } else if (ReuseFittedPca(r)) {
+    r.times["pca_load"] = Seconds(t0);
+  } else {
+    FitPcaStage(r);
+  }
+}
+
+// ---------------- stage 4: describe both splits ----------------
+
+void DescribeStage(Run& r) {
+  const PcaModel* pca = r.pca ? &*r.pca : nullptr;
+  const Vocabulary* vocab = r.vocab ? &*r.vocab : nullptr;
+  const ImageDescriber db(r.cfg.DescribeFor(false), *r.grid, vocab, pca, r.feature_dim);
+  const ImageDescriber q(r.cfg.DescribeFor(true), *r.grid, vocab, pca, r.feature_dim);
+  auto t0 = Clock::now();
+  r.out.db = DescribeSplit(r.db_in, r.ds, db, r.key_dir, "db", r.threads, r.opt.part_bytes);
+  r.times["db_descriptors"] = Seconds(t0);
+  t0 = Clock::now();
+  r.out.q = DescribeSplit(r.q_in, r.ds, q, r.key_dir, "q", r.threads, r.opt.part_bytes);
+  r.times["query_descriptors"] = Seconds(t0);
+  if (r.out.db.segments() == 0) ThrowInput("dataset '{}': no database image has any segment", r.ds.name);
+}
+
+// ---------------- stage 5: search (step 8) ----------------
+
+void SearchStage(Run& r) {
+  auto t0 = Clock::now();
+  r.index = MakeIndex(r.cfg.index.spec, r.out.db.dim, r.threads);
+  r.index->Add(r.out.db.data.data(), r.out.db.segments());
+  if (!r.opt.keep_descriptors) r.out.db.data = std::vector<float>();  // the index holds its own copy
+  r.times["index_build"] = Seconds(t0);
+  const int k = r.cfg.index.search_k;
+  SegmentMatches& m = r.out.matches;
+  m.rows = r.out.q.segments();
+  m.k = k;
+  const std::string match_key = HexKey(r.index->name() + fmt::format(":k{}", k));
+  const fs::path match_file = r.key_dir.empty() ? fs::path() : r.key_dir / fmt::format("matches-{}.bin", match_key);
+  const fs::path match_time = r.key_dir.empty() ? fs::path() : r.key_dir / fmt::format("matches-{}.json", match_key);
+  t0 = Clock::now();
+  bool reused = false;
+  if (!match_file.empty() && fs::exists(match_time) && LoadMatches(match_file, m.rows, k, &m.labels, &m.distances)) {
+    try {
+      r.search_seconds = Json::parse(ReadFile(match_time)).at("search_seconds").get<double>();
+      reused = true;
+    } catch (const std::exception&) {
+    }
+  }
+  if (!reused) {
+    SearchResult sr = r.index->Search(r.out.q.data.data(), r.out.q.segments(), k);
+    m.labels = std::move(sr.labels);
+    m.distances = std::move(sr.distances);
+    r.search_seconds = Seconds(t0);
+    if (!match_file.empty()) {
+      SaveMatches(match_file, m.rows, k, m.labels, m.distances);
+      WriteFileAtomic(match_time, Json{{"search_seconds", r.search_seconds}}.dump() + "\n");
+    }
+  }
+  // The search time of the run that computed the matches (also when they were reused from the artefacts).
+  r.times["search"] = r.search_seconds;
+  if (reused) r.times["search_reused"] = true;
+  if (!r.opt.keep_descriptors) r.out.q.data = std::vector<float>();
+}
+
+// ---------------- stage 6: rank (step 9) ----------------
+
+bool UsesRevisitop(const Dataset& ds) { return ds.evaluation == "revisitop" && !ds.gt.labels.empty(); }
+
+void RankStage(Run& r) {
+  const auto t0 = Clock::now();
+  RankingOptions ro = r.cfg.ranking;
+  ro.top_k = EffectiveTopK(r.cfg);
+  // Protocols with junk (ROxford/RParis) and mAP need the whole ranking of the retrieved images.
+  if (r.ds.gt.has_junk() || UsesRevisitop(r.ds))
+    ro.top_k = static_cast<int>(std::max<size_t>(ro.top_k, r.ds.db_images.size()));
+  r.out.ranking = RankImages(r.out.matches, r.out.q.offsets, r.out.db.ImageOfSegment(), ro);
+  r.times["rank"] = Seconds(t0);
+  r.rank_top_k = ro.top_k;
+}
+
+// ---------------- stage 7: evaluate (step 10) ----------------
+
+// revisitop's Easy/Medium/Hard mAP, mP@k and R@K over the full ranking.
+Json RevisitopMetrics(const Run& r) {
+  // revisitop's compute_map ranks every database image: images that no query segment retrieved follow the
+  // retrieved ones in ascending index order (tied at score 0).
+  std::vector<std::vector<int64_t>> full = r.out.ranking.images;
+  std::vector<char> seen(r.ds.db_images.size());
+  for (auto& row : full) {
+    std::fill(seen.begin(), seen.end(), 0);
+    for (int64_t i : row) seen[i] = 1;
+    for (size_t i = 0; i < seen.size(); ++i)
+      if (!seen[i]) row.push_back(static_cast<int64_t>(i));
+  }
+  Json out = Json::object();
+  out["unretrieved"] = "appended in ascending database index";
+  for (const auto protocol : {revisitop::Protocol::kEasy, revisitop::Protocol::kMedium, revisitop::Protocol::kHard}) {
+    const revisitop::ProtocolResult pr = revisitop::Evaluate(full, r.ds.gt.labels, protocol, {1, 5, 10}, r.cfg.eval.recall_at);
+    Json pj;
+    pj["map"] = pr.map.map;
+    for (size_t i = 0; i < pr.map.kappas.size(); ++i) pj["mp@" + std::to_string(pr.map.kappas[i])] = pr.map.mp[i];
+    for (size_t i = 0; i < pr.ks.size(); ++i) pj["recall@" + std::to_string(pr.ks[i])] = pr.recall[i];
+    pj["queries_evaluated"] = pr.map.num_evaluated;
+    out[revisitop::ProtocolName(protocol)] = pj;
+  }
+  return out;
+}
+
+// The junk R@K removes: the dataset's, except that under the Hard protocol the easy images are misses, not
+// junk, with eval.easy_in_hard: miss (the convention that fits table 2's RParis Hard column, docs/config.md).
+std::vector<std::vector<int64_t>> RecallJunk(const Dataset& ds, const EvalConfig& e) {
+  if (ds.gt.protocol != "hard" || ds.gt.labels.size() != ds.gt.junk.size() || e.easy_in_hard == EasyInHard::kJunk)
+    return ds.gt.junk;
+  std::vector<std::vector<int64_t>> junk(ds.gt.junk.size());
+  for (size_t q = 0; q < junk.size(); ++q) junk[q] = ds.gt.labels[q].junk;
+  return junk;
+}
+
+void EvaluateStage(Run& r) {
+  const Dataset& ds = r.ds;
+  RecallOptions& rec = r.recall_options;
+  rec.ks = r.cfg.eval.recall_at;
+  rec.queries_without_positives = r.cfg.eval.queries_without_positives == QueriesWithoutPositives::kAuto
+                                      ? ds.queries_without_positives
+                                      : std::string(EnumName(r.cfg.eval.queries_without_positives));
+  // R@K with junk removed from the ranking (eval.junk: remove, docs/config.md): junk images are neither hits
+  // nor misses. With eval.junk: miss they stay in the ranking and are simply not positives.
+  std::vector<std::vector<int64_t>> ranked = r.out.ranking.images;
+  if (ds.gt.has_junk() && r.cfg.eval.junk == JunkRule::kRemove) {
+    const std::vector<std::vector<int64_t>> junk = RecallJunk(ds, r.cfg.eval);
+    for (size_t q = 0; q < ranked.size(); ++q)
+      std::erase_if(ranked[q], [&](int64_t i) { return std::find(junk[q].begin(), junk[q].end(), i) != junk[q].end(); });
+  }
+  r.out.recall = ComputeRecall(ranked, ds.gt.positives, rec);
+  if (r.out.recall.denominator == 0)
+    LogWarn("dataset '{}': no query counts for Recall@K (all {} queries lack positives and the convention is '{}'); "
+            "the recall values are 0 by definition", ds.name, r.out.recall.num_queries, rec.queries_without_positives);
+  if (UsesRevisitop(ds)) r.revisitop = RevisitopMetrics(r);
+}
+
+// ---------------- stage 8: result ----------------
+
+Json DatasetJson(const Dataset& ds, const CacheFiles& files) {
+  return {{"name", ds.name},
+          {"descriptor", ds.descriptor.string()},
+          {"adapter", ds.adapter},
+          {"root", ds.root.string()},
+          {"db_images", ds.db_images.size()},
+          {"query_images", ds.q_images.size()},
+          {"image_size", {ds.image_width, ds.image_height}},
+          {"sam_size", {ds.sam_width, ds.sam_height}},
+          {"caches",
+           {{"db_masks", files.db_masks.string()},
+            {"q_masks", files.q_masks.string()},
+            {"db_features", files.db_features.string()},
+            {"q_features", files.q_features.string()}}},
+          {"ground_truth",
+           {{"rule", ds.gt.rule},
+            {"radius", ds.gt.radius},
+            {"radius_unit", ds.gt.radius_unit},
+            {"source", ds.gt.source},
+            {"queries_with_positives", ds.gt.num_with_positives()}}}};
+}
+
+void ResultStage(Run& r) {
+  const PipelineConfig& cfg = r.cfg;
+  RunOutput& out = r.out;
+  Json& j = out.result;
+  j["vprbench_version"] = VPRBENCH_VERSION;
+  j["config"] = cfg.CanonicalString();
+  j["run_id"] = RunIdOf(r.identity, r.ds, cfg);
+  j["config_id"] = HexKey(cfg.CanonicalString());
+  j["dataset"] = DatasetJson(r.ds, r.files);
+  j["options"] = cfg.ToJson();
+  j["seeds"] = {{"pca", cfg.pca.fit.seed}};
+  if (cfg.regions.source == RegionSourceKind::kLocal) j["seeds"]["regions"] = cfg.regions.seed;
+  if (r.vocab)
+    j["vocabulary"] = {{"path", r.inputs.vocabulary.string()}, {"clusters", r.vocab->num_clusters}, {"dim", r.vocab->dim}};
+  else
+    j["vocabulary"] = nullptr;
+  j["pca"] = r.pca_info;
+  Json recall = Json::object();
+  for (size_t i = 0; i < out.recall.ks.size(); ++i) recall[std::to_string(out.recall.ks[i])] = out.recall.recall[i];
+  j["recall"] = recall;
+  if (!r.revisitop.is_null()) {
+    j["revisitop"] = r.revisitop;
+    j["map"] = {{"easy", r.revisitop["easy"]["map"]}, {"medium", r.revisitop["medium"]["map"]},
+                {"hard", r.revisitop["hard"]["map"]}};
+  }
+  j["recall_denominator"] = out.recall.denominator;
+  j["queries_without_positives"] = r.recall_options.queries_without_positives;
+  j["num_queries"] = out.recall.num_queries;
+  j["segments"] = {{"database", out.db.segments()}, {"query", out.q.segments()}};
+  j["descriptor_dim"] = out.db.dim;
+  j["index"] = {{"spec", r.index->name()}, {"search_k", cfg.index.search_k}, {"storage_bytes", r.index->StorageBytes()}};
+  j["storage_bytes"] = r.index->StorageBytes();
+  j["ranking"] = {{"sims_min", out.ranking.sims_min}, {"sims_max", out.ranking.sims_max}, {"top_k", r.rank_top_k}};
+  j["time_s"] = r.times;
+  j["retrieval_ms_per_query"] = r.ds.q_images.empty() ? 0.0 : 1000.0 * r.search_seconds / r.ds.q_images.size();
+  j["threads"] = r.threads;
+  j["warnings"] = TakeWarnings();
+  j["predictions"] = out.ranking.images;
+  j["first_hit"] = out.recall.first_hit;
+  const std::time_t now = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof(buf), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  j["created_utc"] = buf;
+  if (!r.opt.output.empty()) WriteFileAtomic(r.opt.output, j.dump(1) + "\n");
+}
+
 }  // namespace
 
 fs::path ResolveDatasetPath(const fs::path& p, const Dataset& ds) {
@@ -243,287 +637,26 @@ fs::path ResolveDatasetPath(const fs::path& p, const Dataset& ds) {
 }
 
 std::string RunIdentity(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx) {
-  const CacheFiles& files = ds.Caches(cfg.backbone);
-  const fs::path model = cfg.pca.enabled && !cfg.pca.model.empty() ? ResolveDatasetPath(cfg.pca.model, ds) : fs::path();
-  return HexKey(DatasetIdentity(ds, files, ResolvedVocabulary(ds, cfg, ctx), model) + "#" + GroundTruthKey(ds) + "#" +
-                cfg.CanonicalString());
+  return RunIdOf(DatasetIdentity(ds, ds.Caches(cfg.backbone), ResolveInputs(ds, cfg, ctx)), ds, cfg);
 }
 
 RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx, const RunOptions& opt) {
   cfg.Check();
   const auto t_total = Clock::now();
-  const int threads = ResolveThreads(opt.threads);
-  nlohmann::ordered_json times = nlohmann::ordered_json::object();
-  const bool global = cfg.regions.source == "global";
-
-  const CacheFiles& files = ds.Caches(cfg.backbone);
-  auto t0 = Clock::now();
-  // The global (AnyLoc) baseline reads no masks: their caches need not exist.
-  std::optional<MaskCache> dbm, qm;
-  if (!global) {
-    dbm.emplace(files.db_masks);
-    qm.emplace(files.q_masks);
-  }
-  const FeatureCache dbf(files.db_features, files.features_dataset), qf(files.q_features, files.features_dataset);
-  CheckNames("database", ds.db_images, dbm ? &*dbm : nullptr, dbf, ds.name);
-  CheckNames("query", ds.q_images, qm ? &*qm : nullptr, qf, ds.name);
-  if (ds.gt.num_queries() != ds.q_images.size())
-    ThrowInput("dataset '{}': the ground truth has {} queries but there are {} query images", ds.name,
-               ds.gt.num_queries(), ds.q_images.size());
-  const fs::path vocab_path = ResolvedVocabulary(ds, cfg, ctx);
-  const Vocabulary vocab = Vocabulary::Load(vocab_path);
-  const GridMapping grid(ds.image_width, ds.image_height, ds.sam_width, ds.sam_height);
-  // Pre-flight on the first image of each split: wrong sizes fail now, not after an hour of descriptors.
-  for (const auto* f : {&dbf, &qf}) {
-    const std::string& first = f == &dbf ? ds.db_images.front() : ds.q_images.front();
-    const auto [D, h, w] = f->Shape(first);
-    if (D != vocab.dim)
-      ThrowInput("dataset '{}': features in '{}' have D={} (image '{}'), but the vocabulary '{}' has D={}", ds.name,
-                 f->path().string(), D, first, vocab_path.string(), vocab.dim);
-    if (h != grid.grid_h() || w != grid.grid_w())
-      ThrowInput("dataset '{}': the feature grid of image '{}' in '{}' is {}x{} (h x w), but image_size {}x{} gives {}x{}",
-                 ds.name, first, f->path().string(), h, w, ds.image_width, ds.image_height, grid.grid_h(),
-                 grid.grid_w());
-  }
-  const fs::path pca_model =
-      cfg.pca.enabled && !cfg.pca.model.empty() ? ResolveDatasetPath(cfg.pca.model, ds) : fs::path();
-  times["open"] = Seconds(t0);
-
-  const std::string identity = DatasetIdentity(ds, files, vocab_path, pca_model);
-  fs::path key_dir, pca_dir;
-  if (!opt.work_dir.empty()) {
-    key_dir = opt.work_dir / ds.name / HexKey(identity + "#" + cfg.DescriptorKey());
-    if (opt.fresh) fs::remove_all(key_dir);
-    EnsureDir(key_dir);
-    WriteFileAtomic(key_dir / "key.txt", identity + "\n" + cfg.DescriptorKey() + "\n");
-    pca_dir = opt.work_dir / ds.name / ("pca-" + HexKey(identity + "#" + cfg.PcaKey()));
-    if (opt.fresh) fs::remove_all(pca_dir);
-  }
-
-  // BLAS runs single-threaded inside our per-image workers (see util/blas.h).
-  const ScopedBlasThreads blas_one(1);
-
-  // ---- PCA (SPEC 1.4 / step 7) ----
-  std::optional<PcaModel> pca;
-  nlohmann::ordered_json pca_info = nullptr;
-  const SplitInput db_in{"database", &ds.db_images, dbm ? &*dbm : nullptr, &dbf};
-  const SplitInput q_in{"query", &ds.q_images, qm ? &*qm : nullptr, &qf};
-  if (cfg.pca.enabled) {
-    t0 = Clock::now();
-    if (!pca_model.empty()) {
-      pca = PcaModel::FromSklearn(LoadSklearnPca(pca_model));
-      // The configuration string must describe the model that is applied.
-      if (pca->n_components != cfg.pca.components || pca->whiten != cfg.pca.whiten)
-        ThrowConfig("pca.model '{}' has {} components, whiten={}; set pca.components: {} and pca.whiten: {} to apply it",
-                    pca_model.string(), pca->n_components, pca->whiten, pca->n_components, pca->whiten);
-      pca_info = {{"source", "file"}, {"path", pca_model.string()}, {"components", pca->n_components}};
-      times["pca_load"] = Seconds(t0);
-    } else {
-      // A fitted PCA is reused when both of its files are there and readable (pca.json is written first).
-      if (!pca_dir.empty() && fs::exists(pca_dir / "pca.pkl") && fs::exists(pca_dir / "pca.json")) {
-        try {
-          pca_info = nlohmann::ordered_json::parse(ReadFile(pca_dir / "pca.json"));
-          pca = PcaModel::FromSklearn(LoadSklearnPca(pca_dir / "pca.pkl"));
-          pca_info["reused"] = true;
-          pca_info["path"] = (pca_dir / "pca.pkl").string();
-          LogInfo("reusing the PCA fitted earlier ({})", (pca_dir / "pca.pkl").string());
-          times["pca_load"] = Seconds(t0);
-        } catch (const std::exception& e) {
-          LogWarn("the PCA artefact in '{}' is unusable ({}); fitting again", pca_dir.string(), e.what());
-          pca.reset();
-        }
-      }
-      if (!pca) {
-        int64_t n_samples = 0;
-        double ratio = 1.0;
-        std::vector<float> X = SamplePcaTraining(db_in, ds, cfg, grid, vocab, threads, &n_samples, &ratio);
-        const double t_sample = Seconds(t0);
-        const auto t1 = Clock::now();
-        PcaFitOptions fo;
-        fo.n_components = cfg.pca.components;
-        fo.whiten = cfg.pca.whiten;
-        fo.solver = cfg.pca.solver;
-        fo.seed = cfg.pca.seed;
-        fo.threads = threads;
-        PcaFitReport report;
-        {
-          const ScopedBlasThreads blas_all(threads);  // one big fit: the solver blocks its products itself
-          pca = FitPca(X.data(), n_samples, vocab.num_clusters * vocab.dim, fo, &report);
-        }
-        X = std::vector<float>();
-        const double t_fit = Seconds(t1);
-        pca_info = {{"source", "fit"},          {"samples", n_samples},       {"sampling_ratio", ratio},
-                    {"seed", cfg.pca.seed},     {"solver", report.solver},    {"components", pca->n_components},
-                    {"sample_seconds", t_sample}, {"fit_seconds", t_fit}};
-        if (!pca_dir.empty()) {
-          WriteFileAtomic(pca_dir / "pca.json", pca_info.dump(2));
-          SaveSklearnPca(pca_dir / "pca.pkl", pca->ToSklearn());
-          pca_info["path"] = (pca_dir / "pca.pkl").string();
-        }
-        times["pca_sample"] = t_sample;
-        times["pca_fit"] = t_fit;
-      }
-    }
-  }
-
-  // ---- descriptors (steps 1-7) ----
-  const ImageDescriber describer(cfg, grid, vocab, pca ? &*pca : nullptr);
-  RunOutput out;
-  t0 = Clock::now();
-  out.db = DescribeSplit(db_in, ds, describer, vocab, key_dir, "db", threads, opt.part_bytes);
-  times["db_descriptors"] = Seconds(t0);
-  t0 = Clock::now();
-  out.q = DescribeSplit(q_in, ds, describer, vocab, key_dir, "q", threads, opt.part_bytes);
-  times["query_descriptors"] = Seconds(t0);
-  if (out.db.segments() == 0) ThrowInput("dataset '{}': no database image has any segment", ds.name);
-
-  // ---- search (step 8) ----
-  t0 = Clock::now();
-  std::unique_ptr<Index> index = MakeIndex(cfg.index.spec, out.db.dim, threads);
-  index->Add(out.db.data.data(), out.db.segments());
-  if (!opt.keep_descriptors) out.db.data = std::vector<float>();  // the index holds its own copy
-  times["index_build"] = Seconds(t0);
-  const int k = cfg.index.search_k;
-  out.matches.rows = out.q.segments();
-  out.matches.k = k;
-  const std::string match_key = HexKey(index->name() + fmt::format(":k{}", k));
-  const fs::path match_file = key_dir.empty() ? fs::path() : key_dir / fmt::format("matches-{}.bin", match_key);
-  const fs::path match_time = key_dir.empty() ? fs::path() : key_dir / fmt::format("matches-{}.json", match_key);
-  t0 = Clock::now();
-  double search_seconds = 0;
-  bool search_reused = false;
-  if (!match_file.empty() && fs::exists(match_time) &&
-      LoadMatches(match_file, out.matches.rows, k, &out.matches.labels, &out.matches.distances)) {
-    try {
-      search_seconds = nlohmann::ordered_json::parse(ReadFile(match_time)).at("search_seconds").get<double>();
-      search_reused = true;
-    } catch (const std::exception&) {
-    }
-  }
-  if (!search_reused) {
-    SearchResult sr = index->Search(out.q.data.data(), out.q.segments(), k);
-    out.matches.labels = std::move(sr.labels);
-    out.matches.distances = std::move(sr.distances);
-    search_seconds = Seconds(t0);
-    if (!match_file.empty()) {
-      SaveMatches(match_file, out.matches.rows, k, out.matches.labels, out.matches.distances);
-      WriteFileAtomic(match_time, nlohmann::ordered_json{{"search_seconds", search_seconds}}.dump() + "\n");
-    }
-  }
-  // The search time of the run that computed the matches (also when they were reused from the artefacts).
-  times["search"] = search_seconds;
-  if (search_reused) times["search_reused"] = true;
-  if (!opt.keep_descriptors) out.q.data = std::vector<float>();
-
-  // ---- ranking (step 9) and Recall@K (step 10) ----
-  t0 = Clock::now();
-  RankingOptions ro = cfg.ranking;
-  ro.top_k = EffectiveTopK(cfg);
-  // Protocols with junk (ROxford/RParis) and mAP need the whole ranking of the retrieved images.
-  const bool revisitop = ds.evaluation == "revisitop" && !ds.gt.labels.empty();
-  if (ds.gt.has_junk() || revisitop) ro.top_k = static_cast<int>(std::max<size_t>(ro.top_k, ds.db_images.size()));
-  out.ranking = RankImages(out.matches, out.q.offsets, out.db.ImageOfSegment(), ro);
-  times["rank"] = Seconds(t0);
-  RecallOptions rec;
-  rec.ks = cfg.eval.recall_at;
-  rec.queries_without_positives =
-      cfg.eval.queries_without_positives == "auto" ? ds.queries_without_positives : cfg.eval.queries_without_positives;
-  // R@K with junk removed from the ranking (docs/adding-a-dataset.md): junk images are neither hits nor misses.
-  std::vector<std::vector<int64_t>> ranked = out.ranking.images;
-  if (ds.gt.has_junk())
-    for (size_t q = 0; q < ranked.size(); ++q) {
-      const auto& junk = ds.gt.junk[q];
-      std::erase_if(ranked[q], [&](int64_t i) { return std::find(junk.begin(), junk.end(), i) != junk.end(); });
-    }
-  out.recall = ComputeRecall(ranked, ds.gt.positives, rec);
-  if (out.recall.denominator == 0)
-    LogWarn("dataset '{}': no query counts for Recall@K (all {} queries lack positives and the convention is '{}'); "
-            "the recall values are 0 by definition", ds.name, out.recall.num_queries, rec.queries_without_positives);
-  nlohmann::ordered_json revisitop_json = nullptr;
-  if (revisitop) {
-    // revisitop's compute_map ranks every database image: images that no query segment retrieved follow the
-    // retrieved ones in ascending index order (tied at score 0).
-    std::vector<std::vector<int64_t>> full = out.ranking.images;
-    std::vector<char> seen(ds.db_images.size());
-    for (auto& r : full) {
-      std::fill(seen.begin(), seen.end(), 0);
-      for (int64_t i : r) seen[i] = 1;
-      for (size_t i = 0; i < seen.size(); ++i)
-        if (!seen[i]) r.push_back(static_cast<int64_t>(i));
-    }
-    revisitop_json = nlohmann::ordered_json::object();
-    revisitop_json["unretrieved"] = "appended in ascending database index";
-    for (const auto protocol : {revisitop::Protocol::kEasy, revisitop::Protocol::kMedium, revisitop::Protocol::kHard}) {
-      const revisitop::ProtocolResult pr = revisitop::Evaluate(full, ds.gt.labels, protocol, {1, 5, 10}, cfg.eval.recall_at);
-      nlohmann::ordered_json pj;
-      pj["map"] = pr.map.map;
-      for (size_t i = 0; i < pr.map.kappas.size(); ++i) pj["mp@" + std::to_string(pr.map.kappas[i])] = pr.map.mp[i];
-      for (size_t i = 0; i < pr.ks.size(); ++i) pj["recall@" + std::to_string(pr.ks[i])] = pr.recall[i];
-      pj["queries_evaluated"] = pr.map.num_evaluated;
-      revisitop_json[revisitop::ProtocolName(protocol)] = pj;
-    }
-  }
-  times["total"] = Seconds(t_total);
-
-  // ---- result ----
-  nlohmann::ordered_json& j = out.result;
-  j["vprbench_version"] = "0.1.0";
-  j["config"] = cfg.CanonicalString();
-  j["run_id"] = HexKey(identity + "#" + GroundTruthKey(ds) + "#" + cfg.CanonicalString());
-  j["config_id"] = HexKey(cfg.CanonicalString());
-  j["dataset"] = {{"name", ds.name},
-                  {"descriptor", ds.descriptor.string()},
-                  {"adapter", ds.adapter},
-                  {"root", ds.root.string()},
-                  {"db_images", ds.db_images.size()},
-                  {"query_images", ds.q_images.size()},
-                  {"image_size", {ds.image_width, ds.image_height}},
-                  {"sam_size", {ds.sam_width, ds.sam_height}},
-                  {"caches",
-                   {{"db_masks", files.db_masks.string()},
-                    {"q_masks", files.q_masks.string()},
-                    {"db_features", files.db_features.string()},
-                    {"q_features", files.q_features.string()}}},
-                  {"ground_truth",
-                   {{"rule", ds.gt.rule},
-                    {"radius", ds.gt.radius},
-                    {"radius_unit", ds.gt.radius_unit},
-                    {"source", ds.gt.source},
-                    {"queries_with_positives", ds.gt.num_with_positives()}}}};
-  j["options"] = cfg.ToJson();
-  j["seeds"] = {{"pca", cfg.pca.seed}};
-  j["vocabulary"] = {{"path", vocab_path.string()}, {"clusters", vocab.num_clusters}, {"dim", vocab.dim}};
-  j["pca"] = pca_info;
-  nlohmann::ordered_json recall = nlohmann::ordered_json::object();
-  for (size_t i = 0; i < out.recall.ks.size(); ++i) recall[std::to_string(out.recall.ks[i])] = out.recall.recall[i];
-  j["recall"] = recall;
-  if (!revisitop_json.is_null()) {
-    j["revisitop"] = revisitop_json;
-    j["map"] = {{"easy", revisitop_json["easy"]["map"]}, {"medium", revisitop_json["medium"]["map"]},
-                {"hard", revisitop_json["hard"]["map"]}};
-  }
-  j["recall_denominator"] = out.recall.denominator;
-  j["queries_without_positives"] = rec.queries_without_positives;
-  j["num_queries"] = out.recall.num_queries;
-  j["segments"] = {{"database", out.db.segments()}, {"query", out.q.segments()}};
-  j["descriptor_dim"] = out.db.dim;
-  j["index"] = {{"spec", index->name()}, {"search_k", k}, {"storage_bytes", index->StorageBytes()}};
-  j["storage_bytes"] = index->StorageBytes();
-  j["ranking"] = {{"sims_min", out.ranking.sims_min}, {"sims_max", out.ranking.sims_max}, {"top_k", ro.top_k}};
-  j["time_s"] = times;
-  j["retrieval_ms_per_query"] = ds.q_images.empty() ? 0.0 : 1000.0 * search_seconds / ds.q_images.size();
-  j["threads"] = threads;
-  j["warnings"] = TakeWarnings();
-  j["predictions"] = out.ranking.images;
-  j["first_hit"] = out.recall.first_hit;
-  {
-    const std::time_t now = std::time(nullptr);
-    char buf[32];
-    std::strftime(buf, sizeof(buf), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-    j["created_utc"] = buf;
-  }
-  if (!opt.output.empty()) WriteFileAtomic(opt.output, j.dump(1) + "\n");
-  return out;
+  Run r(ds, cfg, opt);
+  r.threads = ResolveThreads(opt.threads);
+  Preflight(r, ctx);
+  LoadVocabularyStage(r);
+  ArtefactDirs(r);
+  const ScopedBlasThreads blas_one(1);  // BLAS runs single-threaded inside our per-image workers (util/blas.h)
+  PcaStage(r);
+  DescribeStage(r);
+  SearchStage(r);
+  RankStage(r);
+  EvaluateStage(r);
+  r.times["total"] = Seconds(t_total);
+  ResultStage(r);
+  return std::move(r.out);
 }
 
 std::string FormatRecallLine(const nlohmann::ordered_json& r) {

@@ -11,13 +11,8 @@
 namespace vpr {
 
 void RankingOptions::Check() const {
-  if (method != "simw" && method != "maxseg" && method != "count" && method != "maxsim")
-    ThrowConfig("ranking.method: '{}' is not one of simw, maxseg, count, maxsim", method);
-  if (normalization != "global" && normalization != "query")
-    ThrowConfig("ranking.normalization: '{}' is not one of global, query", normalization);
   if (segments_per_query < 1) ThrowConfig("ranking.segments_per_query: {} must be >= 1", segments_per_query);
   if (top_k < 1) ThrowConfig("ranking.top_k: {} must be >= 1", top_k);
-  if (ties != "numpy" && ties != "index") ThrowConfig("ranking.ties: '{}' is not one of numpy, index", ties);
 }
 
 namespace {
@@ -139,7 +134,7 @@ namespace {
 
 // Images with >= 1 vote ranked by votes descending; ties as `ties` says. Mirrors
 // segIdx[np.flip(np.argsort(votes[segIdx])[-n:])] with segIdx = images with votes > 0, ascending.
-void RankByVotes(const std::unordered_map<int64_t, int64_t>& votes, int top_k, const std::string& ties,
+void RankByVotes(const std::unordered_map<int64_t, int64_t>& votes, int top_k, TieOrder ties,
                  std::vector<int64_t>& images, std::vector<double>& scores) {
   std::vector<int64_t> cand;
   cand.reserve(votes.size());
@@ -147,7 +142,7 @@ void RankByVotes(const std::unordered_map<int64_t, int64_t>& votes, int top_k, c
     if (n > 0) cand.push_back(img);
   std::sort(cand.begin(), cand.end());
   std::vector<int64_t> order;
-  if (ties == "numpy") {
+  if (ties == TieOrder::kNumpy) {
     std::vector<int64_t> counts(cand.size());
     for (size_t i = 0; i < cand.size(); ++i) counts[i] = votes.at(cand[i]);
     const std::vector<int64_t> asc = NumpyArgsort(counts);
@@ -206,9 +201,9 @@ Ranking RankImages(const SegmentMatches& m, const std::vector<int64_t>& query_of
     const int64_t r0 = query_offsets[q], r1 = query_offsets[q + 1];
     auto& images = out.images[q];
     auto& scores = out.scores[q];
-    if (o.method == "simw" || o.method == "maxsim") {
+    if (o.method == RankMethod::kSimw || o.method == RankMethod::kMaxSim) {
       float lo = gmin, hi = gmax;
-      if (o.normalization == "query") block_minmax(r0, r1, lo, hi);
+      if (o.normalization == SimNormalization::kQuery) block_minmax(r0, r1, lo, hi);
       // Insertion-ordered accumulation, rank-major (rank 0 of every segment, then rank 1, ...), like the
       // code's weighted_borda_count over sims[segRange].T; Python floats (double) accumulate float32 weights.
       std::vector<int64_t> order;
@@ -218,15 +213,15 @@ Ranking RankImages(const SegmentMatches& m, const std::vector<int64_t>& query_of
           if (!valid(r, j)) continue;
           const int64_t img = db_image_of[m.labels[r * m.k + j]];
           double w;
-          if (o.method == "simw") {
+          if (o.method == RankMethod::kSimw) {
             // float32 arithmetic as numpy does on the float32 sims array; a degenerate range gives weight 1.
             w = hi > lo ? static_cast<double>((sim(r, j) - lo) / (hi - lo)) : 1.0;
           } else {
             w = sim(r, j);
           }
-          auto [it, inserted] = score.try_emplace(img, o.method == "simw" ? 0.0 : -std::numeric_limits<double>::infinity());
+          auto [it, inserted] = score.try_emplace(img, o.method == RankMethod::kSimw ? 0.0 : -std::numeric_limits<double>::infinity());
           if (inserted) order.push_back(img);
-          if (o.method == "simw")
+          if (o.method == RankMethod::kSimw)
             it->second += w;
           else
             it->second = std::max(it->second, w);
@@ -239,7 +234,7 @@ Ranking RankImages(const SegmentMatches& m, const std::vector<int64_t>& query_of
       }
     } else {
       std::unordered_map<int64_t, int64_t> votes;
-      const int depth = o.method == "maxseg" ? 1 : kp;
+      const int depth = o.method == RankMethod::kMaxSeg ? 1 : kp;
       for (int64_t r = r0; r < r1; ++r)
         for (int j = 0; j < depth; ++j)
           if (valid(r, j)) ++votes[db_image_of[m.labels[r * m.k + j]]];

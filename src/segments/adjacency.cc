@@ -39,11 +39,6 @@ std::vector<Point2> MaskCentroids(const ImageMasks& masks) {
   return out;
 }
 
-void AdjacencyOptions::Check() const {
-  if (small_rule != "code" && small_rule != "corrected")
-    ThrowConfig("regions.small_image_rule: '{}' is not one of code, corrected", small_rule);
-}
-
 namespace {
 
 // Path graph along a line: order by (x, y, index), connect consecutive masks.
@@ -151,7 +146,7 @@ Adjacency DelaunayAdjacency(const std::vector<Point2>& c, const AdjacencyOptions
   adj.A = BoolMatrix(n);
   if (n == 0) return adj;
   if (n <= 3) {
-    if (options.small_rule == "code") {
+    if (options.small_rule == SmallImageRule::kCode) {
       // func_vpr.nbrMasksAGGFastSingle: columns {0, 1} (or {0}) for every row, no expansion.
       for (int v = 0; v < n; ++v) {
         adj.A.at(v, 0) = 1;

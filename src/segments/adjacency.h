@@ -9,8 +9,17 @@
 
 #include "io/caches.h"
 #include "segments/regions.h"
+#include "util/enum.h"
 
 namespace vpr {
+
+// How images with fewer than 4 masks are handled (AdjacencyOptions::small_rule).
+enum class SmallImageRule { kCode, kCorrected };
+template <>
+struct EnumNames<SmallImageRule> {
+  static constexpr std::pair<SmallImageRule, std::string_view> kNames[] = {{SmallImageRule::kCode, "code"},
+                                                                           {SmallImageRule::kCorrected, "corrected"}};
+};
 
 struct Point2 {
   double x = 0, y = 0;  // x = column, y = row (SAM pixel coordinates)
@@ -26,8 +35,7 @@ struct AdjacencyOptions {
   //              and no order expansion, so with exactly 3 masks row 2 lacks its own self-loop;
   //  "corrected": all masks of such an image are mutual neighbours (what Delaunay gives for <= 3 points) and the
   //              order expansion applies as usual.
-  std::string small_rule = "code";
-  void Check() const;
+  SmallImageRule small_rule = SmallImageRule::kCode;
 };
 
 struct Adjacency {

@@ -42,7 +42,7 @@ TEST(Pca, TinyLineExactByHand) {
     std::vector<float> x = LinePoints2D();
     PcaFitOptions o;
     o.n_components = 1;
-    o.solver = solver;
+    o.solver = ParseEnum<PcaSolver>(solver, "pca.solver");
     PcaFitReport rep;
     const PcaModel m = FitPca(x.data(), 3, 2, o, &rep);
     EXPECT_EQ(rep.solver, std::string(solver) == "exact" ? "exact-covariance" : solver);
@@ -113,10 +113,8 @@ TEST(Pca, BadInputsAndOptions) {
   EXPECT_THROW_WITH(FitPca(x.data(), 1, 2, o), "1 samples");
   x[3] = std::nanf("");
   EXPECT_THROW_WITH(FitPca(x.data(), 3, 2, o), "sample 1 feature 1 is nan");
+  EXPECT_THROW_WITH(ParseEnum<PcaSolver>("arpack", "pca.solver"), "pca.solver: 'arpack'", "exact-gram");
   PcaFitOptions bad;
-  bad.solver = "arpack";
-  EXPECT_THROW_WITH(bad.Check(), "pca.solver = 'arpack'");
-  bad = {};
   bad.power_iterations = -1;
   EXPECT_THROW_WITH(bad.Check(), "pca.power_iterations = -1");
   bad = {};
@@ -236,7 +234,7 @@ TEST(Pca, ExactSolversAndRandomizedAgree) {
     std::vector<float> x = data;
     PcaFitOptions o;
     o.n_components = k;
-    o.solver = solver;
+    o.solver = ParseEnum<PcaSolver>(solver, "pca.solver");
     o.threads = threads;
     return FitPca(x.data(), n, d, o, rep);
   };
@@ -267,9 +265,9 @@ TEST(Pca, RandomizedOnLowRankDataFallsBackToHouseholder) {
   std::vector<float> a = data, b = data;
   PcaFitOptions o;
   o.n_components = k;
-  o.solver = "exact";
+  o.solver = PcaSolver::kExact;
   const PcaModel exact = FitPca(a.data(), n, d, o);
-  o.solver = "randomized";
+  o.solver = PcaSolver::kRandomized;
   o.oversamples = 22;
   const PcaModel rnd = FitPca(b.data(), n, d, o);
   ExpectModelsAgree(exact, rnd, k, 1e-5, 1 - 1e-6);
@@ -366,7 +364,7 @@ TEST_P(PcaFixture, FitMatchesSklearnArpack) {
     std::vector<float> x = fx.db;
     PcaFitOptions o;
     o.n_components = k;
-    o.solver = solver;
+    o.solver = ParseEnum<PcaSolver>(solver, "pca.solver");
     o.oversamples = 4 * k;
     PcaFitReport rep;
     const PcaModel m = FitPca(x.data(), fx.n_db, fx.dim, o, &rep);

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <set>
+#include <sstream>
+
 #include "test_support.h"
 
 namespace vpr {
@@ -10,39 +14,131 @@ namespace {
 TEST(PipelineConfig, DefaultsAreTheReleasedCode) {
   const PipelineConfig c;
   EXPECT_EQ(c.CanonicalString(),
-            "dinov2_vitg14|vocab=domain|regions=sam|order=3|small=code|agg=vlad-hard|pca=1024w:fit:s42:m50000:auto:f64|"
-            "index=flat:k200|rank=simw:global:50:numpy|top=10|recall=auto:1,5,10");
+            "dinov2_vitg14|vocab=domain|regions=sam|order=3|small=code|agg=vlad-hard|iou=1|"
+            "pca=1024:w:fit:s42:m50000:auto:q10:o-1:x8000:float64|index=flat:k200|rank=simw:global:50:numpy|top=10|"
+            "recall=auto:1,5,10|junk=remove:easy-miss");
+  EXPECT_EQ(c.DescriptorKey(),
+            "dinov2_vitg14|vocab=domain|regions=sam|order=3|small=code|agg=vlad-hard|iou=1|"
+            "pca=1024:w:fit:s42:m50000:auto:q10:o-1:x8000:float64");
+  EXPECT_EQ(c.PcaKey(), "dinov2_vitg14|vocab=domain|regions=sam|order=3|small=code|agg=vlad-hard|"
+                        "pcafit=1024:w:fit:s42:m50000:auto:q10:o-1:x8000");
+  EXPECT_EQ(c, PipelineConfig::Defaults(RegionSourceKind::kSam));
 }
 
-TEST(PipelineConfig, CanonicalStringRoundTrips) {
-  std::vector<PipelineConfig> cases(4);
+// Configurations touching every field (and the variants' dependent fields).
+std::vector<PipelineConfig> Cases() {
+  std::vector<PipelineConfig> cases(6);
   cases[1].regions.order = 0;
   cases[1].pca.enabled = false;
-  cases[1].ranking.method = "maxseg";
-  cases[1].eval.queries_without_positives = "all";
+  cases[1].ranking.method = RankMethod::kMaxSeg;
+  cases[1].eval.queries_without_positives = QueriesWithoutPositives::kAll;
+  cases[1].eval.junk = JunkRule::kMiss;
+  cases[1].eval.easy_in_hard = EasyInHard::kJunk;
   cases[2].vocabulary = "/data/vocab/c_centers.pt";
   cases[2].pca.model = "pitts30k_r_fitted_pca_model_order3.pkl";
-  cases[2].pca.precision = "float64";
-  cases[2].pca.whiten = false;
-  cases[2].regions.small_image_rule = "corrected";
-  cases[3].regions.source = "global";
-  cases[3].regions.order = 0;
-  cases[3].ranking.normalization = "query";
+  cases[2].pca.precision = PcaPrecision::kFloat32;
+  cases[2].pca.fit.whiten = false;
+  cases[2].regions.small_image_rule = SmallImageRule::kCorrected;
+  cases[3] = PipelineConfig::Defaults(RegionSourceKind::kGlobal);
+  cases[3].ranking.normalization = SimNormalization::kQuery;
   cases[3].ranking.segments_per_query = 20;
+  cases[3].ranking.ties = TieOrder::kIndex;
   cases[3].index.spec = "flann-kdtree:4:256";
   cases[3].index.search_k = 100;
   cases[3].eval.recall_at = {1, 2, 3, 4, 5};
-  for (const auto& c : cases) {
+  cases[4].pca.fit.seed = 7;
+  cases[4].pca.max_samples = 1000;
+  cases[4].pca.fit.solver = PcaSolver::kRandomized;
+  cases[4].pca.fit.power_iterations = 4;
+  cases[4].pca.fit.oversamples = 12;
+  cases[4].pca.fit.exact_max_dim = 100;
+  cases[4].pca.fit.n_components = 32;
+  cases[4].backbone = "dinov2_vitb14_nv";
+  cases[4].ranking.top_k = 25;
+  cases[5].regions.source = RegionSourceKind::kObject;
+  cases[5].regions.object_query = ObjectQuery::kSegmentToGlobal;
+  cases[5].regions.order = 1;
+  return cases;
+}
+
+TEST(PipelineConfig, CanonicalStringRoundTripsExactly) {
+  for (const auto& c : Cases()) {
+    c.Check();
     const std::string s = c.CanonicalString();
+    SCOPED_TRACE(s);
     const PipelineConfig back = PipelineConfig::FromCanonicalString(s);
+    EXPECT_EQ(back, c.Normalized());
     EXPECT_EQ(back.CanonicalString(), s);
-    EXPECT_EQ(back.pca.model, c.pca.model);
-    EXPECT_EQ(back.vocabulary, c.vocabulary);
-    EXPECT_EQ(back.eval.recall_at, c.eval.recall_at);
   }
 }
 
-TEST(PipelineConfig, YamlRoundTripsAndRejectsUnknownKeys) {
+TEST(PipelineConfig, YamlRoundTripsExactly) {
+  for (const auto& c : Cases()) {
+    SCOPED_TRACE(c.CanonicalString());
+    EXPECT_EQ(PipelineConfig::FromYaml(c.ToYaml()), c);
+    // The JSON "options" of a result carry the same keys and values.
+    EXPECT_EQ(PipelineConfig::FromYaml(YAML::Load(c.ToJson().dump())), c);
+  }
+}
+
+TEST(PipelineConfig, FieldsLeftOutOfTheStringDoNotChangeIt) {
+  PipelineConfig a;
+  a.pca.enabled = false;
+  PipelineConfig b = a;
+  b.pca.fit.n_components = 32;  // irrelevant without PCA
+  b.aggregation.p = 5;          // irrelevant unless gem
+  b.regions.patch_size = 64;    // irrelevant unless patches
+  EXPECT_NE(a, b);
+  EXPECT_EQ(a.CanonicalString(), b.CanonicalString());
+  EXPECT_EQ(b.Normalized(), a);
+}
+
+// Every field of the table: a non-default value changes the struct, survives YAML, and (when the field
+// applies) changes the canonical string; every key is documented in docs/config.md.
+TEST(PipelineConfig, FieldTableCoversEveryKey) {
+  std::ifstream doc(std::string(VPRBENCH_TEST_DATA_DIR) + "/../../docs/config.md");
+  std::stringstream text;
+  text << doc.rdbuf();
+  ASSERT_FALSE(text.str().empty());
+  std::set<std::string> keys;
+  for (const ConfigField& f : ConfigFields()) {
+    SCOPED_TRACE(f.key);
+    EXPECT_TRUE(keys.insert(f.key).second) << "duplicate key";
+    EXPECT_NE(text.str().find("`" + f.key + "`"), std::string::npos) << "not in docs/config.md";
+    EXPECT_FALSE(f.meaning.empty());
+    // The default value, read back through the field's own text, is the default.
+    PipelineConfig c;
+    f.parse_text(c, f.text(c));
+    EXPECT_TRUE(f.equal(c, PipelineConfig()));
+  }
+  // Changing any one case's field away from the default is seen by ==, the YAML and the JSON.
+  const PipelineConfig d;
+  for (const auto& c : Cases())
+    for (const ConfigField& f : ConfigFields())
+      if (!f.equal(c, d)) {
+        PipelineConfig one = d;
+        YAML::Node n;
+        n = f.to_yaml(c);
+        f.from_yaml(one, n);
+        EXPECT_NE(one, d) << f.key;
+        EXPECT_NE(f.to_json(one), f.to_json(d)) << f.key;
+      }
+}
+
+TEST(PipelineConfig, DependentDefaultsLiveInTheStruct) {
+  const PipelineConfig g = PipelineConfig::Defaults(RegionSourceKind::kGlobal);
+  EXPECT_EQ(g.regions.order, 0);
+  EXPECT_FALSE(g.pca.enabled);
+  EXPECT_EQ(PipelineConfig::FromYaml(YAML::Load("regions: {source: global}")), g);
+  // An explicit key wins over the dependent default.
+  EXPECT_TRUE(PipelineConfig::FromYaml(YAML::Load("regions: {source: global}\npca: {enabled: true}")).pca.enabled);
+  // The canonical string of the global baseline restores the same defaults.
+  EXPECT_EQ(PipelineConfig::FromCanonicalString(g.CanonicalString()), g);
+  EXPECT_EQ(PipelineConfig::Defaults(RegionSourceKind::kPatches).regions.order, 0);
+  EXPECT_TRUE(PipelineConfig::Defaults(RegionSourceKind::kPatches).pca.enabled);
+}
+
+TEST(PipelineConfig, YamlErrorsNameKeyAndValue) {
   const YAML::Node n = YAML::Load(R"(
 backbone: dinov2_vitb14_nv
 vocabulary: map
@@ -54,24 +150,47 @@ eval: {recall_at: [1, 5]}
   const PipelineConfig c = PipelineConfig::FromYaml(n);
   EXPECT_EQ(c.backbone, "dinov2_vitb14_nv");
   EXPECT_EQ(c.regions.order, 1);
-  EXPECT_EQ(c.pca.components, 32);
-  EXPECT_EQ(c.ranking.ties, "index");
-  EXPECT_EQ(PipelineConfig::FromYaml(c.ToYaml()).CanonicalString(), c.CanonicalString());
-  EXPECT_THROW_WITH(PipelineConfig::FromYaml(YAML::Load("regions: {ordr: 2}")), "regions.ordr", "unknown key");
+  EXPECT_EQ(c.pca.fit.n_components, 32);
+  EXPECT_EQ(c.ranking.ties, TieOrder::kIndex);
+  EXPECT_EQ(PipelineConfig::FromYaml(YAML::Load("pca: false")).pca.enabled, false);
+  EXPECT_THROW_WITH(PipelineConfig::FromYaml(YAML::Load("regions: {ordr: 2}")), "regions.ordr", "unknown key",
+                    "patch_size");
+  EXPECT_THROW_WITH(PipelineConfig::FromYaml(YAML::Load("aggregation_options: {q: 2}")), "aggregation_options.q",
+                    "temperature");
   EXPECT_THROW_WITH(PipelineConfig::FromYaml(YAML::Load("regions: {order: two}")), "regions.order", "two");
   EXPECT_THROW_WITH(PipelineConfig::FromYaml(YAML::Load("pca: {solver: lapack}")), "pca.solver", "lapack");
+  EXPECT_THROW_WITH(PipelineConfig::FromYaml(YAML::Load("ranking: {method: borda}")), "ranking.method", "borda",
+                    "maxsim");
   EXPECT_THROW_WITH(PipelineConfig::FromYaml(YAML::Load("ranking: {segments_per_query: 300}")), "300", "search_k");
+  EXPECT_THROW_WITH(PipelineConfig::FromYaml(YAML::Load("iou_filter: {psi: 1.5}")), "iou_filter.psi", "1.5");
+  EXPECT_THROW_WITH(PipelineConfig::FromYaml(YAML::Load("regions: 3")), "regions", "expected a mapping");
   EXPECT_THROW_WITH(PipelineConfig::FromCanonicalString("dinov2_vitg14|vocab=domain"), "2 fields");
+  EXPECT_THROW_WITH(PipelineConfig::FromCanonicalString(
+                        PipelineConfig().CanonicalString().replace(0, 13, "dinov2_vitg14:extra")),
+                    "backbone", "2 values");
 }
 
 TEST(PipelineConfig, KeysSeparateDescriptorsFromRetrieval) {
   PipelineConfig a, b;
-  b.ranking.method = "maxseg";
+  b.ranking.method = RankMethod::kMaxSeg;
   b.eval.recall_at = {1};
+  b.eval.junk = JunkRule::kMiss;
   EXPECT_EQ(a.DescriptorKey(), b.DescriptorKey());
   EXPECT_NE(a.CanonicalString(), b.CanonicalString());
   b.regions.order = 2;
   EXPECT_NE(a.DescriptorKey(), b.DescriptorKey());
+  // The PCA transform's precision and the IoU filter do not change the fit.
+  PipelineConfig p = a;
+  p.pca.precision = PcaPrecision::kFloat32;
+  EXPECT_EQ(a.PcaKey(), p.PcaKey());
+  EXPECT_NE(a.DescriptorKey(), p.DescriptorKey());
+}
+
+TEST(PipelineConfig, HelpShowsTheStructDefaults) {
+  const std::string h = ConfigKeysHelp();
+  EXPECT_NE(h.find("regions.order"), std::string::npos);
+  EXPECT_NE(h.find("50000"), std::string::npos);
+  EXPECT_NE(h.find("1,5,10"), std::string::npos);
 }
 
 }  // namespace

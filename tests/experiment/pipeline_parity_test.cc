@@ -106,8 +106,8 @@ TEST_P(PipelineParity, MatchesTheReference) {
   cfg.pca.enabled = use_pca;
   if (use_pca) {
     cfg.pca.model = ReferencePcaPickle(order, tmp).string();
-    cfg.pca.components = 32;  // the reference fixture's PCA (NCOMP = 32)
-    cfg.pca.precision = precision;
+    cfg.pca.fit.n_components = 32;  // the reference fixture's PCA (NCOMP = 32)
+    cfg.pca.precision = ParseEnum<PcaPrecision>(precision, "pca.precision");
   }
   cfg.eval.recall_at = {1, 2, 3, 4, 5};
   cfg.ranking.top_k = 5;
@@ -164,7 +164,7 @@ TEST(PipelineParity, MaxSegRanking) {
   cfg.vocabulary = fx.vocabulary.string();
   cfg.regions.order = 1;
   cfg.pca.enabled = false;
-  cfg.ranking.method = "maxseg";
+  cfg.ranking.method = RankMethod::kMaxSeg;
   cfg.ranking.top_k = 5;
   cfg.eval.recall_at = {1, 2, 3, 4, 5};
   const RunOutput out = RunPipeline(FixtureDataset(), cfg, DatasetContext{}, RunOptions{});
@@ -176,7 +176,7 @@ TEST(PipelineParity, GlobalAnyLocBaseline) {
   const auto& fx = test::ReferenceFixture::Get();
   PipelineConfig cfg;
   cfg.vocabulary = fx.vocabulary.string();
-  cfg.regions.source = "global";
+  cfg.regions.source = RegionSourceKind::kGlobal;
   cfg.regions.order = 0;
   cfg.pca.enabled = false;
   cfg.ranking.top_k = 5;

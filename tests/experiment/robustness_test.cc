@@ -79,7 +79,7 @@ Tiny MakeTiny(size_t n = 6) {
   c.q_features = t.dir / "q_dino.h5";
   t.cfg.vocabulary = (t.dir / "c_centers.pt").string();
   t.cfg.regions.order = 1;
-  t.cfg.pca.components = 4;
+  t.cfg.pca.fit.n_components = 4;
   return t;
 }
 
@@ -229,7 +229,7 @@ TEST(Resume, AResumedRunGivesTheFreshRunsDescriptors) {
   // Small parts, a "kill" after the first parts (later parts deleted), float32 PCA (whose products depend on
   // how rows are grouped): the resumed run must group images as the fresh one did.
   Tiny t = MakeTiny(11);
-  t.cfg.pca.precision = "float32";
+  t.cfg.pca.precision = PcaPrecision::kFloat32;
   const fs::path work = t.dir / "work";
   RunOptions o;
   o.threads = 2;

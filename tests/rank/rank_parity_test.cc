@@ -48,14 +48,14 @@ TEST_P(RankParity, TopFiveAndRecallMatchTheReference) {
   for (int k = 0; k < 5; ++k) EXPECT_DOUBLE_EQ(r.recall[k], ref_recall[k]) << "R@" << k + 1;
   EXPECT_EQ(r.denominator, 29);
 
-  o.method = "maxseg";
+  o.method = RankMethod::kMaxSeg;
   const Ranking maxseg = RankImages(m, fx.q_offsets, fx.db_image, o);
   EXPECT_EQ(maxseg.images, Top5(fx.out.ReadInt64s(g + "/maxseg_top5"), nq));
   const auto ref_ms = fx.out.ReadDoubles(g + "/maxseg_recall");
   const RecallResult rm = ComputeRecall(maxseg.images, fx.positives, ro);
   for (int k = 0; k < 5; ++k) EXPECT_DOUBLE_EQ(rm.recall[k], ref_ms[k]) << "MaxSeg R@" << k + 1;
 
-  o.method = "count";
+  o.method = RankMethod::kCount;
   const Ranking count = RankImages(m, fx.q_offsets, fx.db_image, o);
   EXPECT_EQ(count.images, Top5(fx.out.ReadInt64s(g + "/maxseg_topk_top5"), nq));
 }

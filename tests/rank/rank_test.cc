@@ -53,7 +53,7 @@ TEST(RankImages, GlobalVersusPerQueryNormalisation) {
   RankingOptions o;
   o.segments_per_query = 2;
   const Ranking g = RankImages(m, {0, 1, 2}, kDbImage, o);
-  o.normalization = "query";
+  o.normalization = SimNormalization::kQuery;
   const Ranking q = RankImages(m, {0, 1, 2}, kDbImage, o);
   EXPECT_NEAR(g.scores[0][0], (0.1 - 0.05) / (1.9 - 0.05), 1e-6);  // img0, sim 0.1
   EXPECT_NEAR(q.scores[0][0], 1.0, 1e-6);                           // per query: best of the block = 1
@@ -64,22 +64,22 @@ TEST(RankImages, MaxSegVotesTopOneMatches) {
   // Three query segments: top-1 images 1, 1, 0 -> votes img1 = 2, img0 = 1.
   const SegmentMatches m = Matches({2, 0, 3, 0, 0, 2}, {0, 1, 0, 1, 0, 1}, 2);
   RankingOptions o;
-  o.method = "maxseg";
+  o.method = RankMethod::kMaxSeg;
   o.segments_per_query = 2;
   const Ranking r = RankImages(m, {0, 3}, kDbImage, o);
   EXPECT_EQ(r.images[0], (std::vector<int64_t>{1, 0}));
   EXPECT_EQ(r.scores[0], (std::vector<double>{2, 1}));
-  o.method = "count";  // all K' matches: img1 3 votes (2, 3, 2), img0 3 votes (0, 0, 0) -> tie
+  o.method = RankMethod::kCount;  // all K' matches: img1 3 votes (2, 3, 2), img0 3 votes (0, 0, 0) -> tie
   const Ranking c = RankImages(m, {0, 3}, kDbImage, o);
   EXPECT_EQ(c.images[0], (std::vector<int64_t>{1, 0}));  // numpy: higher index first on ties
-  o.ties = "index";
+  o.ties = TieOrder::kIndex;
   EXPECT_EQ(RankImages(m, {0, 3}, kDbImage, o).images[0], (std::vector<int64_t>{0, 1}));
 }
 
 TEST(RankImages, MaxSimOrdersByBestSimilarity) {
   const SegmentMatches m = Matches({4, 0, 2, 1}, {0.2f, 0.5f, 0.1f, 1.0f}, 2);
   RankingOptions o;
-  o.method = "maxsim";
+  o.method = RankMethod::kMaxSim;
   o.segments_per_query = 2;
   const Ranking r = RankImages(m, {0, 2}, kDbImage, o);
   EXPECT_EQ(r.images[0], (std::vector<int64_t>{1, 2, 0}));  // best sims 1.9, 1.8, 1.5
@@ -96,10 +96,8 @@ TEST(RankImages, PaddingAndEmptyQueries) {
 }
 
 TEST(RankImages, BadOptionsAreErrors) {
+  EXPECT_THROW_WITH(ParseEnum<RankMethod>("borda", "ranking.method"), "ranking.method", "borda", "maxsim");
   RankingOptions o;
-  o.method = "borda";
-  EXPECT_THROW_WITH(o.Check(), "ranking.method", "borda");
-  o = RankingOptions();
   o.segments_per_query = 60;
   EXPECT_THROW_WITH(RankImages(Matches({0}, {0.f}, 1), {0, 1}, kDbImage, o), "segments_per_query = 60", "k = 1");
 }

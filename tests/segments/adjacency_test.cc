@@ -65,13 +65,12 @@ TEST(Delaunay, CodeRuleForFewerThanFourMasks) {
 
 TEST(Delaunay, CorrectedRuleConnectsSmallImagesFully) {
   AdjacencyOptions corrected;
-  corrected.small_rule = "corrected";
+  corrected.small_rule = SmallImageRule::kCorrected;
   const Adjacency a = DelaunayAdjacency({{0, 0}, {5, 0}, {0, 5}}, corrected, "t");
   for (int r = 0; r < 3; ++r) EXPECT_EQ(Row(a.A, r), (std::vector<int>{0, 1, 2}));
   EXPECT_TRUE(a.expand);
-  AdjacencyOptions bad;
-  bad.small_rule = "whatever";
-  EXPECT_THROW_WITH(bad.Check(), "whatever");
+  EXPECT_THROW_WITH(ParseEnum<SmallImageRule>("whatever", "regions.small_image_rule"), "whatever",
+                    "code, corrected");
 }
 
 TEST(Delaunay, DuplicateCentroidIsIsolated) {

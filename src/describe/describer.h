@@ -1,0 +1,88 @@
+// The per-image stage (SPEC section 2 steps 1-7): regions of the image (RegionSource: SAM masks, global, ...)
+// -> SuperSegments of order o (eq. 1) -> aggregation (Aggregator: hard VLAD, ...) -> optional PCA + L2.
+// One ImageDescriber per split is shared by the worker threads; its methods are const and thread-safe.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "aggregate/aggregator.h"
+#include "aggregate/pca.h"
+#include "aggregate/vocabulary.h"
+#include "io/caches.h"
+#include "segments/adjacency.h"
+#include "segments/grid.h"
+#include "segments/region_source.h"
+
+namespace vpr {
+
+// What the describer needs of a pipeline configuration (experiment/config.h builds it).
+struct DescribeOptions {
+  RegionOptions regions;
+  AggregationOptions aggregation;
+  PcaPrecision precision = PcaPrecision::kFloat64;  // PCA transform arithmetic
+  bool need_pixels = false;  // keep pixel-level SuperSegments (the IoU filter asks for them)
+  bool operator==(const DescribeOptions&) const = default;
+};
+
+struct ImageDescription {
+  int num_segments = 0;
+  int dim = 0;
+  std::vector<float> descriptors;  // [S, dim]: what the index receives
+  std::vector<double> raw;         // [S, raw_dim] before PCA (the aggregation's float64 output)
+  RegionSet pixels;                // pixel-level SuperSegments (when DescribeOptions::need_pixels)
+  // Intermediates, kept when asked (tests, diagnostics).
+  std::optional<Adjacency> adjacency;
+  BoolMatrix order_adjacency;
+  RegionSet base, regions;
+  std::vector<int> labels;
+};
+
+class ImageDescriber {
+ public:
+  // vocab may be null for aggregations without one; pca may be null (no projection: the float64 descriptors
+  // are cast to float32, as the reference's faiss index receives them). feature_dim: D of the caches.
+  ImageDescriber(const DescribeOptions& options, const GridMapping& grid, const Vocabulary* vocab,
+                 const PcaModel* pca, int feature_dim);
+  ~ImageDescriber();
+  int out_dim() const;  // raw_dim(), or the PCA components
+  int raw_dim() const { return aggregator_->dim(); }
+  const GridMapping& grid() const { return *grid_; }
+  const DescribeOptions& options() const { return options_; }
+  bool reads_masks() const { return options_.regions.ReadsMasks(); }
+
+  // Steps 1-6: fills `raw` (and the intermediates when asked), not `descriptors`. An image whose source
+  // reads masks and that has none yields no segments.
+  ImageDescription DescribeRaw(const RegionInput& in, const FeatureGrid& features, bool keep_intermediates) const;
+  // Step 7 for several images at once: one PCA product over all their rows (GEMMs of a few hundred rows run
+  // near the machine's sgemm rate, one image's ~90 rows do not). Fills `descriptors`, frees `raw` unless
+  // keep_raw. Results do not depend on how images are grouped beyond the fixed group size the caller uses.
+  void Project(const std::vector<ImageDescription*>& images, bool keep_raw = false) const;
+  // Steps 1-7 for one image.
+  ImageDescription Describe(const RegionInput& in, const FeatureGrid& features, bool keep_intermediates,
+                            bool keep_raw = false) const;
+  // SuperSegments only (no features needed).
+  RegionSet Regions(const RegionInput& in, ImageDescription* keep = nullptr) const;
+
+ private:
+  SuperSegments Expand(const RegionInput& in, ImageDescription* keep) const;
+  DescribeOptions options_;
+  const GridMapping* grid_;
+  const PcaModel* pca_;
+  std::unique_ptr<RegionSource> source_;
+  std::unique_ptr<Aggregator> aggregator_;
+  std::unique_ptr<PcaProjector> projector_;
+};
+
+// Masks-only input for image `masks.image` (index 0): the common case in tests and benchmarks.
+inline RegionInput MasksInput(const ImageMasks& masks, int64_t index = 0) {
+  RegionInput in;
+  in.image = masks.image;
+  in.index = index;
+  in.masks = &masks;
+  return in;
+}
+
+}  // namespace vpr

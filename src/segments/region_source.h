@@ -1,0 +1,104 @@
+// Where an image's regions come from (regions.source): the M and A of the factorised aggregation
+// F = binarise(A^o M) T (paper eq. 2, supplementary 9.1). A RegionSource gives, for one image, the base
+// regions M on the feature grid (S x N), the adjacency A that SuperSegments expand over, and, when an
+// aggregation or the IoU filter asks for them, the same regions at the SAM pixel resolution. Sources are
+// chosen by name through MakeRegionSource (like faiss's index_factory); adding one is one class here.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "io/caches.h"
+#include "segments/adjacency.h"
+#include "segments/grid.h"
+#include "segments/regions.h"
+#include "util/enum.h"
+
+namespace vpr {
+
+enum class RegionSourceKind {
+  kSam,          // SAM segments from the masks cache (SegVLAD, the default)
+  kPatches,      // square patches of patch_size pixels at image resolution (table 7)
+  kGlobal,       // one region = the whole grid (AnyLoc)
+  kLocal,        // S grid cells drawn at random (supplementary table 9)
+  kObject,       // SAM segments; queries: the annotated object appended as a virtual segment (table 4)
+  kPrecomputed,  // global descriptors of another method from an HDF5 file (SPEC 1.5): no regions at all
+};
+template <>
+struct EnumNames<RegionSourceKind> {
+  static constexpr std::pair<RegionSourceKind, std::string_view> kNames[] = {
+      {RegionSourceKind::kSam, "sam"},       {RegionSourceKind::kPatches, "patches"},
+      {RegionSourceKind::kGlobal, "global"}, {RegionSourceKind::kLocal, "local"},
+      {RegionSourceKind::kObject, "object"}, {RegionSourceKind::kPrecomputed, "precomputed"}};
+};
+
+// Table 4: what the database side of an object query is.
+enum class ObjectQuery {
+  kSegvlad,          // database: SAM SuperSegments (SegVLAD, or SegVLAD order 0)
+  kSegmentToGlobal,  // database: one global descriptor per image; query: the object's SuperSegment
+};
+template <>
+struct EnumNames<ObjectQuery> {
+  static constexpr std::pair<ObjectQuery, std::string_view> kNames[] = {
+      {ObjectQuery::kSegvlad, "segvlad"}, {ObjectQuery::kSegmentToGlobal, "segment-to-global"}};
+};
+
+struct RegionOptions {
+  RegionSourceKind source = RegionSourceKind::kSam;
+  int order = 3;  // SuperSegment order o (paper eq. 1); the pipeline's default is 0 for global/local/patches/precomputed
+  SmallImageRule small_image_rule = SmallImageRule::kCode;
+  int patch_size = 32;           // patches: side in pixels at image resolution (16/32/64/128: table 7)
+  std::optional<int> count;      // local: cells per image; nullopt = auto (the dataset's mean SAM segments per image)
+  uint64_t seed = 42;            // local: sampling seed (per image: DeriveSeed(seed, image index))
+  ObjectQuery object_query = ObjectQuery::kSegvlad;
+  std::string descriptors;       // precomputed: the HDF5 file of global descriptors
+  bool operator==(const RegionOptions&) const = default;
+  // Whether the source reads each image's SAM masks (local with count auto only counts them, once).
+  bool ReadsMasks() const { return source == RegionSourceKind::kSam || source == RegionSourceKind::kObject; }
+};
+
+// One image as a region source sees it.
+struct RegionInput {
+  std::string image;               // for error messages
+  int64_t index = 0;               // position in its split (seeded per-image choices)
+  const ImageMasks* masks = nullptr;  // SAM masks (sources that read them)
+  // Object queries: the annotated object at the SAM resolution ([sam_h, sam_w] 0/1), appended as the last
+  // segment; null for database images and other sources.
+  const std::vector<uint8_t>* object_mask = nullptr;
+};
+
+// The regions of one image before the order expansion.
+struct ImageSegments {
+  RegionSet base;                   // M: S x N segments on the feature grid
+  std::optional<Adjacency> adjacency;  // A: what SuperSegments expand over; nullopt = none (order ignored)
+  RegionSet pixels;                 // S x (sam_h * sam_w) pixel masks when asked for (rows() == 0 otherwise)
+  // Rows that are the image's descriptors (object queries: only the virtual segment's SuperSegment);
+  // empty = all rows.
+  std::vector<int> keep_rows;
+};
+
+class RegionSource {
+ public:
+  virtual ~RegionSource() = default;
+  virtual RegionSourceKind kind() const = 0;
+  // need_adjacency: the order is > 0; need_pixels: the aggregation or the IoU filter needs pixel masks.
+  virtual ImageSegments Segments(const RegionInput& in, bool need_adjacency, bool need_pixels) const = 0;
+};
+
+// The source named by options.source, on `grid`. Throws ConfigError for a source this build lacks.
+std::unique_ptr<RegionSource> MakeRegionSource(const RegionOptions& options, const GridMapping& grid);
+// Whether MakeRegionSource implements `kind` (Check() refuses the others before any work).
+bool RegionSourceAvailable(RegionSourceKind kind);
+
+// SuperSegments S = binarise(binarise(A^o) M) of eq. 1, and the same expansion of the pixel masks when given.
+// Rows not in keep_rows are dropped afterwards.
+struct SuperSegments {
+  RegionSet grid, pixels;
+  BoolMatrix order_adjacency;  // binarise(A^o) (identity without adjacency or for o = 0)
+};
+SuperSegments ExpandSegments(const ImageSegments& segments, int order);
+
+}  // namespace vpr

@@ -25,5 +25,6 @@ Command SynthCommand();
 Command RunCommand();
 Command DatasetsCommand();
 Command ReportCommand();
+Command VocabCommand();
 
 }  // namespace vpr::cli

@@ -26,5 +26,6 @@ Command RunCommand();
 Command DatasetsCommand();
 Command ReportCommand();
 Command SubmitCommand();
+Command VocabCommand();
 
 }  // namespace vpr::cli

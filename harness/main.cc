@@ -10,7 +10,8 @@
 namespace vpr::cli {
 
 std::vector<Command> AllCommands() {
-  return {InspectCommand(), SynthCommand(), RunCommand(), DatasetsCommand(), ReportCommand(), SubmitCommand()};
+  return {InspectCommand(), SynthCommand(), RunCommand(), DatasetsCommand(), ReportCommand(), VocabCommand(),
+          SubmitCommand()};
 }
 
 }  // namespace vpr::cli
@@ -19,6 +20,7 @@ int main(int argc, char** argv) {
   vpr::KeepFreedMemory();
   CLI::App app{"vprbench: reproduce SegVLAD (Revisit Anything, ECCV 2024) from its original cache files"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", "vprbench " VPRBENCH_VERSION);  // the CMake project version
   bool quiet = false, verbose = false;
   app.add_flag("-q,--quiet", quiet, "Only errors and warnings");
   app.add_flag("-v,--verbose", verbose, "Debug output");

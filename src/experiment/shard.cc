@@ -137,42 +137,47 @@ class ShardRunner {
   }
 
  private:
+  // Owners are assigned over all cells, done or not, so that every piece derives the same assignment whatever
+  // the others finished before it started; units are made only for the cells still to compute.
   void Build() {
     const int n = shard_.count;
+    std::vector<ArtefactDirs> dirs;
+    std::map<fs::path, int> pca_owner;
+    for (const ShardCell& cell : work_.cells) {
+      dirs.push_back(CellArtefactDirs(*cell.dataset, cell.config, work_.ctx, work_.run_options.work_dir));
+      if (FitsPca(cell.config)) pca_owner.emplace(dirs.back().pca, static_cast<int>(pca_owner.size()) % n);
+    }
     std::map<fs::path, size_t> pca_unit;
     std::map<fs::path, std::vector<size_t>> range_units;
-    int pcas = 0, cells = 0;
     for (size_t c = 0; c < work_.cells.size(); ++c) {
       const ShardCell& cell = work_.cells[c];
       if (cell.current()) continue;
-      const ArtefactDirs dirs = CellArtefactDirs(*cell.dataset, cell.config, work_.ctx, work_.run_options.work_dir);
+      const ArtefactDirs& d = dirs[c];
       std::vector<size_t> deps;
-      if (cell.config.pca.enabled && cell.config.pca.model.empty()) {  // a PCA to fit (SPEC 1.4)
-        auto [it, fresh] = pca_unit.emplace(dirs.pca, units_.size());
-        if (fresh) {
-          Unit u{Kind::kPca, c, 0, dirs, {fs::path(dirs.pca.string() + ".lock")}, {}, pcas++ % n,
-                 fmt::format("the PCA fit of '{}'", cell.label)};
-          units_.push_back(std::move(u));
-        }
+      if (FitsPca(cell.config)) {
+        auto [it, fresh] = pca_unit.emplace(d.pca, units_.size());
+        if (fresh)
+          units_.push_back({Kind::kPca, c, 0, d, {fs::path(d.pca.string() + ".lock")}, {}, pca_owner.at(d.pca),
+                            fmt::format("the PCA fit of '{}'", cell.label)});
         deps.push_back(it->second);
       }
-      auto [rit, fresh] = range_units.emplace(dirs.descriptors, std::vector<size_t>());
+      auto [rit, fresh] = range_units.emplace(d.descriptors, std::vector<size_t>());
       if (fresh)
         for (int r = 0; r < n; ++r) {
           rit->second.push_back(units_.size());
-          Unit u{Kind::kRange, c, r, dirs, {dirs.descriptors / fmt::format("range-{}-of-{}.lock", r + 1, n)}, deps, r,
-                 fmt::format("descriptor range {}/{} of '{}'", r + 1, n, cell.label)};
-          units_.push_back(std::move(u));
+          units_.push_back({Kind::kRange, c, r, d, {d.descriptors / fmt::format("range-{}-of-{}.lock", r + 1, n)}, deps,
+                            r, fmt::format("descriptor range {}/{} of '{}'", r + 1, n, cell.label)});
         }
       deps.insert(deps.end(), rit->second.begin(), rit->second.end());
       // The search results are shared by the cells of one descriptor key: one search at a time.
-      Unit u{Kind::kCell, c, 0, dirs, {work_.run_options.work_dir / "locks" / (cell.lock_name + ".lock"),
-                                           dirs.descriptors / "search.lock"}, deps,
-             cells++ % n, fmt::format("cell '{}'", cell.label)};
-      units_.push_back(std::move(u));
+      units_.push_back({Kind::kCell, c, 0, d,
+                        {work_.run_options.work_dir / "locks" / (cell.lock_name + ".lock"), d.descriptors / "search.lock"},
+                        deps, static_cast<int>(c % static_cast<size_t>(n)), fmt::format("cell '{}'", cell.label)});
     }
     report_.units = static_cast<int>(std::count_if(units_.begin(), units_.end(), [&](const Unit& u) { return !Done(u); }));
   }
+
+  static bool FitsPca(const PipelineConfig& c) { return c.pca.enabled && c.pca.model.empty(); }  // SPEC 1.4
 
   bool AnyLocked(const Unit& u) const {
     return std::any_of(u.locks.begin(), u.locks.end(), [](const fs::path& l) { return FileLock::IsLocked(l); });

@@ -7,7 +7,8 @@
 #   local_slurm.sh stop DIR    stops exactly the daemons that `start DIR` started (their pid files), nothing else.
 #   local_slurm.sh logs DIR    prints the daemons' logs.
 #
-# Needs root and Debian's slurm-wlm and munge (make deps). Nothing outside DIR is touched: a private munge socket
+# Needs root and Debian's slurm-wlm and munge (make deps); DIR at most 60 characters long (sockets live in it).
+# Nothing outside DIR is touched: a private munge socket
 # (AuthInfo=socket=...), free TCP ports chosen at start, so several instances (parallel test runs) coexist.
 # proctrack/linuxproc, task/none and no accounting: no cgroups, which containers often lack.
 set -euo pipefail
@@ -81,6 +82,11 @@ start() {
   done
   mkdir -p "$dir"
   dir=$(cd "$dir" && pwd)
+  # Unix socket paths (munge's, slurmd's step sockets under the spool) must stay below 108 bytes.
+  if (( ${#dir} > 60 )); then
+    echo "local_slurm: '$dir' is ${#dir} characters long; use a folder of at most 60 (its sockets need short paths)" >&2
+    exit 1
+  fi
   chmod 700 "$dir"
   mkdir -p "$dir/state" "$dir/spool" "$dir/munge"
   chmod 700 "$dir/munge"

@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <regex>
 #include <cstdio>
 #include <cstdlib>
+#include <stdlib.h>
+#include <sys/wait.h>
 #include <string>
 #include <thread>
 
@@ -19,7 +22,7 @@ struct Shell {
   std::string output;  // stdout and stderr
 };
 
-Shell Run(const std::string& cmd) {
+Shell Sh(const std::string& cmd) {
   Shell s;
   FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
   if (!p) return s;
@@ -31,24 +34,39 @@ Shell Run(const std::string& cmd) {
   return s;
 }
 
-std::string Quote(const fs::path& p) { return "'" + p.string() + "'"; }
+std::string Q(const std::string& s) {
+  std::string q(1, '\'');
+  q.append(s);
+  q.push_back('\'');
+  return q;
+}
+std::string Quote(const fs::path& p) { return Q(p.string()); }
 
 class SlurmCluster : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = test::TempDir();
-    cluster_ = dir_ / "slurm";
-    const Shell s = Run(std::string(VPRBENCH_LOCAL_SLURM) + " start " + Quote(cluster_));
+    // A short folder of its own: the daemons' Unix sockets live in it (108-byte path limit).
+    char tmpl[] = "/tmp/vslurm-XXXXXX";
+    ASSERT_NE(::mkdtemp(tmpl), nullptr);
+    cluster_ = tmpl;
+    const Shell s = Sh(std::string(VPRBENCH_LOCAL_SLURM) + " start " + Quote(cluster_));
     ASSERT_EQ(s.rc, 0) << "the local Slurm did not start:\n" << s.output;
     started_ = true;
     env_ = "SLURM_CONF=" + Quote(cluster_ / "slurm.conf") + " ";
   }
   void TearDown() override {
-    if (!started_) return;
-    const Shell s = Run(std::string(VPRBENCH_LOCAL_SLURM) + " stop " + Quote(cluster_));
+    if (!started_) {
+      std::error_code ec;
+      if (!cluster_.empty()) fs::remove_all(cluster_, ec);
+      return;
+    }
+    const Shell s = Sh(std::string(VPRBENCH_LOCAL_SLURM) + " stop " + Quote(cluster_));
     EXPECT_EQ(s.rc, 0) << s.output;
+    std::error_code ec;
+    fs::remove_all(cluster_, ec);
   }
-  std::string Logs() const { return Run(std::string(VPRBENCH_LOCAL_SLURM) + " logs " + Quote(cluster_)).output; }
+  std::string Logs() const { return Sh(std::string(VPRBENCH_LOCAL_SLURM) + " logs " + Quote(cluster_)).output; }
 
   fs::path dir_, cluster_;
   std::string env_;
@@ -58,7 +76,7 @@ class SlurmCluster : public ::testing::Test {
 TEST_F(SlurmCluster, ArrayJobOfFourTasks) {
   WriteFileAtomic(dir_ / "array.sh", "#!/bin/sh\necho \"task $SLURM_ARRAY_TASK_ID of $SLURM_ARRAY_TASK_COUNT\" > " +
                                          (dir_ / "task-$SLURM_ARRAY_TASK_ID.txt").string() + "\n");
-  const Shell s = Run(env_ + "sbatch --wait --array=1-4 --cpus-per-task=1 --output=" + Quote(dir_ / "log-%a.out") +
+  const Shell s = Sh(env_ + "sbatch --wait --array=1-4 --cpus-per-task=1 --output=" + Quote(dir_ / "log-%a.out") +
                       " " + Quote(dir_ / "array.sh"));
   ASSERT_EQ(s.rc, 0) << s.output << Logs();
   for (int i = 1; i <= 4; ++i) {
@@ -68,13 +86,12 @@ TEST_F(SlurmCluster, ArrayJobOfFourTasks) {
   }
 }
 
-std::string Q(const std::string& s) { return "'" + s + "'"; }
 
 // Waits until Slurm no longer lists job `id` (finished, failed or cancelled), at most `seconds`.
 bool WaitForJob(const std::string& env, const std::string& id, int seconds) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
   while (std::chrono::steady_clock::now() < end) {
-    const Shell s = Run(env + "squeue -h -j " + id);
+    const Shell s = Sh(env + "squeue -h -j " + id);
     if (s.rc == 0 && s.output.find_first_not_of(" \n") == std::string::npos) return true;
     // squeue forgets finished jobs after MinJobAge and then fails with "Invalid job id".
     if (s.rc != 0 && s.output.find("Invalid job id") != std::string::npos) return true;
@@ -85,10 +102,9 @@ bool WaitForJob(const std::string& env, const std::string& id, int seconds) {
 
 // "merge job 12: ..." in submit's output.
 std::string MergeJob(const std::string& out) {
-  const size_t p = out.find("merge job ");
-  if (p == std::string::npos) return "";
-  const size_t b = p + 10, e = out.find(':', b);
-  return out.substr(b, e - b);
+  std::smatch m;
+  static const std::regex line("(^|\n)merge job ([0-9]+):");
+  return std::regex_search(out, m, line) ? m[2].str() : std::string();
 }
 
 class SlurmSubmit : public SlurmCluster {
@@ -97,15 +113,15 @@ class SlurmSubmit : public SlurmCluster {
     SlurmCluster::SetUp();
     if (HasFatalFailure()) return;
     data_ = dir_ / "data";
-    const Shell synth = Run(bin_ + " -q synth --preset tiny --out " + Q(data_.string()));
+    const Shell synth = Sh(bin_ + " -q synth --preset tiny --out " + Q(data_.string()));
     ASSERT_EQ(synth.rc, 0) << synth.output;
-    const Shell local = Run(bin_ + " -q run " + Q(demo_) + " --data-root " + Q(data_.string()) + " --out " +
+    const Shell local = Sh(bin_ + " -q run " + Q(demo_) + " --data-root " + Q(data_.string()) + " --out " +
                             Q((dir_ / "local").string()) + " --threads 1");
     ASSERT_EQ(local.rc, 0) << local.output;
   }
   // Submits the demo to the local Slurm and waits for its merge job; returns submit's output.
   std::string SubmitAndWait(const std::string& extra) {
-    const Shell s = Run(env_ + bin_ + " submit " + Q(demo_) + " --slurm --cpus 1 --data-root " + Q(data_.string()) +
+    const Shell s = Sh(env_ + bin_ + " submit " + Q(demo_) + " --slurm --cpus 1 --data-root " + Q(data_.string()) +
                         " --out " + Q((dir_ / "slurm-out").string()) + " " + extra);
     EXPECT_EQ(s.rc, 0) << s.output;
     const std::string merge = MergeJob(s.output);

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "aggregate/pooling.h"
+#include "aggregate/soft_vlad.h"
 #include "aggregate/vocabulary.h"
 #include "io/caches.h"
 #include "segments/grid.h"
@@ -30,20 +32,25 @@ struct EnumNames<Aggregation> {
       {Aggregation::kSapMask, "sap-mask"},   {Aggregation::kGap, "gap"},            {Aggregation::kGem, "gem"}};
 };
 
-// vlad-soft's assignment: `anyloc` softmax over cosine similarity / temperature to the normalised centres;
-// `netvlad` the same over the raw centres' dot products.
-enum class SoftDefinition { kAnyloc, kNetvlad };
+// vlad-soft's two definitions (aggregate/soft_vlad.h): AnyLoc's class and NetVLAD's eq. 1.
 template <>
-struct EnumNames<SoftDefinition> {
-  static constexpr std::pair<SoftDefinition, std::string_view> kNames[] = {{SoftDefinition::kAnyloc, "anyloc"},
-                                                                           {SoftDefinition::kNetvlad, "netvlad"}};
+struct EnumNames<SoftVladDefinition> {
+  static constexpr std::pair<SoftVladDefinition, std::string_view> kNames[] = {{SoftVladDefinition::kAnyLoc, "anyloc"},
+                                                                               {SoftVladDefinition::kNetVlad, "netvlad"}};
+};
+// gem over signed features (aggregate/pooling.h).
+template <>
+struct EnumNames<GemNegatives> {
+  static constexpr std::pair<GemNegatives, std::string_view> kNames[] = {{GemNegatives::kSigned, "signed"},
+                                                                         {GemNegatives::kClamp, "clamp"}};
 };
 
 struct AggregationOptions {
   Aggregation method = Aggregation::kVladHard;
   double temperature = 1.0;  // vlad-soft
-  SoftDefinition soft_definition = SoftDefinition::kAnyloc;
+  SoftVladDefinition soft_definition = SoftVladDefinition::kAnyLoc;
   double p = 3.0;            // gem: 1 = average, large p -> max
+  GemNegatives gem_negatives = GemNegatives::kSigned;
   bool operator==(const AggregationOptions&) const = default;
   // VLAD methods give C*D dimensions and need a vocabulary; pooling methods give D.
   bool UsesVocabulary() const { return method == Aggregation::kVladHard || method == Aggregation::kVladSoft; }
@@ -52,19 +59,21 @@ struct AggregationOptions {
 // The regions of one image an aggregator works on.
 struct AggregateInput {
   const FeatureGrid* features = nullptr;  // [N, D] as read from the cache
-  const RegionSet* regions = nullptr;     // SuperSegments on the feature grid (S x N)
-  const RegionSet* pixels = nullptr;      // the same at SAM resolution (S x sam_h*sam_w), when needs_pixels()
-  const GridMapping* grid = nullptr;
+  const RegionSet* regions = nullptr;     // SuperSegments on the feature grid (S x N): binarise(A^o M)
+  // sap-mask: the base segments at SAM resolution and the expansion binarise(A^o) (S x S).
+  const ImageMasks* masks = nullptr;
+  const BoolMatrix* expansion = nullptr;
 };
 
 class Aggregator {
  public:
   virtual ~Aggregator() = default;
   virtual Aggregation method() const = 0;
-  virtual int dim() const = 0;                         // descriptor size per region
-  virtual bool needs_pixels() const { return false; }  // sap-mask
-  // [regions->rows(), dim()] row-major float64; `labels` (may be null) receives the hard labels of the
-  // patches when the method has them (diagnostics and tests).
+  virtual int dim() const = 0;                        // descriptor size per region
+  virtual bool needs_masks() const { return false; }  // sap-mask: AggregateInput::masks and expansion
+  // [regions->rows(), dim()] row-major float64, each row L2-normalised (pooled rows too: the reference's
+  // normalizeFeat before PCA and search); `labels` (may be null) receives the hard labels of the patches when
+  // the method has them (diagnostics and tests).
   virtual std::vector<double> Aggregate(const AggregateInput& in, std::vector<int>* labels = nullptr) const = 0;
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "segments/iou_filter.h"
 #include "util/error.h"
 
 namespace vpr {
@@ -9,7 +10,7 @@ namespace vpr {
 ImageDescriber::ImageDescriber(const DescribeOptions& options, const GridMapping& grid, const Vocabulary* vocab,
                                const PcaModel* pca, int feature_dim)
     : options_(options), grid_(&grid), pca_(pca) {
-  source_ = MakeRegionSource(options_.regions, grid);
+  source_ = MakeRegionSource(options_.regions, grid, options_.local_count);
   aggregator_ = MakeAggregator(options_.aggregation, vocab, feature_dim);
   if (pca_) {
     if (pca_->dim != raw_dim())
@@ -27,22 +28,33 @@ ImageDescriber::~ImageDescriber() = default;
 
 int ImageDescriber::out_dim() const { return pca_ ? static_cast<int>(pca_->n_components) : raw_dim(); }
 
-SuperSegments ImageDescriber::Expand(const RegionInput& in, ImageDescription* keep) const {
-  const int order = options_.regions.order;
-  const bool pixels = options_.need_pixels || aggregator_->needs_pixels();
-  ImageSegments seg = source_->Segments(in, /*need_adjacency=*/order > 0, pixels);
-  SuperSegments ss = ExpandSegments(seg, order);
+SuperSegments ImageDescriber::Expand(const ImageSegments& seg, ImageDescription* keep) const {
+  SuperSegments ss = ExpandSegments(seg, options_.regions.order);
   if (keep) {
-    keep->adjacency = std::move(seg.adjacency);
+    keep->adjacency = seg.adjacency;
     keep->order_adjacency = ss.order_adjacency;
-    keep->base = std::move(seg.base);
+    keep->base = seg.base;
   }
   return ss;
 }
 
 RegionSet ImageDescriber::Regions(const RegionInput& in, ImageDescription* keep) const {
-  return Expand(in, keep).grid;
+  const ImageSegments seg = source_->Segments(in, options_.regions.order > 0, false);
+  SuperSegments ss = Expand(seg, keep);
+  return seg.keep_rows.empty() ? std::move(ss.grid) : SelectRows(ss.grid, seg.keep_rows);
 }
+
+namespace {
+
+// Rows `rows` of a [S, dim] matrix.
+std::vector<double> SelectMatrixRows(const std::vector<double>& x, int dim, const std::vector<int>& rows) {
+  std::vector<double> out(rows.size() * static_cast<size_t>(dim));
+  for (size_t i = 0; i < rows.size(); ++i)
+    std::copy_n(x.data() + static_cast<size_t>(rows[i]) * dim, dim, out.data() + i * dim);
+  return out;
+}
+
+}  // namespace
 
 ImageDescription ImageDescriber::DescribeRaw(const RegionInput& in, const FeatureGrid& features,
                                              bool keep_intermediates) const {
@@ -50,18 +62,33 @@ ImageDescription ImageDescriber::DescribeRaw(const RegionInput& in, const Featur
   out.dim = out_dim();
   // SAM found nothing (and no object is appended): no segments; a query with none counts as a miss.
   if (reads_masks() && in.masks && in.masks->count() == 0 && !in.object_mask) return out;
-  SuperSegments ss = Expand(in, keep_intermediates ? &out : nullptr);
+  const bool filter = options_.iou_psi < 1.0;
+  const bool need_masks = aggregator_->needs_masks() || (filter && source_->has_pixel_masks());
+  const ImageSegments seg = source_->Segments(in, /*need_adjacency=*/options_.regions.order > 0, need_masks);
+  SuperSegments ss = Expand(seg, keep_intermediates ? &out : nullptr);
   if (ss.grid.cols() != features.h * features.w)
     ThrowInput("image '{}': the feature grid is {}x{} but the masks map onto a {}x{} grid", features.image, features.h,
                features.w, grid_->grid_h(), grid_->grid_w());
   AggregateInput ai;
   ai.features = &features;
   ai.regions = &ss.grid;
-  ai.pixels = ss.pixels.rows() > 0 ? &ss.pixels : nullptr;
-  ai.grid = grid_;
-  out.num_segments = ss.grid.rows();
+  ai.masks = seg.pixel_masks();
+  ai.expansion = &ss.order_adjacency;
   out.raw = aggregator_->Aggregate(ai, keep_intermediates ? &out.labels : nullptr);
-  if (options_.need_pixels) out.pixels = std::move(ss.pixels);
+  std::vector<int> rows = seg.keep_rows;  // object queries: the virtual segment's SuperSegment only
+  if (filter) {
+    // Paper 5.5: IoU of the SuperSegments' pixel masks (their "pixel area"), or of their grid masks when the
+    // source has no pixel masks (local cells).
+    const RegionSet px =
+        seg.pixel_masks() ? SuperSegmentPixelMasks(*seg.pixel_masks(), ss.order_adjacency) : ss.grid;
+    rows = IouFilterKept(px, options_.iou_psi);
+  }
+  out.num_before_filter = ss.grid.rows();
+  if (!rows.empty() || filter) {
+    out.raw = SelectMatrixRows(out.raw, raw_dim(), rows);
+    ss.grid = SelectRows(ss.grid, rows);
+  }
+  out.num_segments = ss.grid.rows();
   if (keep_intermediates) out.regions = std::move(ss.grid);
   return out;
 }

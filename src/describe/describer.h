@@ -23,7 +23,10 @@ struct DescribeOptions {
   RegionOptions regions;
   AggregationOptions aggregation;
   PcaPrecision precision = PcaPrecision::kFloat64;  // PCA transform arithmetic
-  bool need_pixels = false;  // keep pixel-level SuperSegments (the IoU filter asks for them)
+  // Paper 5.5 (database side): SuperSegments whose IoU (in pixels, or on the grid for sources without pixel
+  // masks) with a larger kept one exceeds psi are dropped; 1 = off.
+  double iou_psi = 1.0;
+  std::optional<int> local_count;  // regions.count = auto resolved (the dataset's mean segments per image)
   bool operator==(const DescribeOptions&) const = default;
 };
 
@@ -32,7 +35,7 @@ struct ImageDescription {
   int dim = 0;
   std::vector<float> descriptors;  // [S, dim]: what the index receives
   std::vector<double> raw;         // [S, raw_dim] before PCA (the aggregation's float64 output)
-  RegionSet pixels;                // pixel-level SuperSegments (when DescribeOptions::need_pixels)
+  int num_before_filter = 0;       // SuperSegments before the IoU filter
   // Intermediates, kept when asked (tests, diagnostics).
   std::optional<Adjacency> adjacency;
   BoolMatrix order_adjacency;
@@ -52,6 +55,8 @@ class ImageDescriber {
   const GridMapping& grid() const { return *grid_; }
   const DescribeOptions& options() const { return options_; }
   bool reads_masks() const { return options_.regions.ReadsMasks(); }
+  // Segments per image when they do not depend on the image (patches, local, global).
+  std::optional<int> FixedCount() const { return source_->FixedCount(); }
 
   // Steps 1-6: fills `raw` (and the intermediates when asked), not `descriptors`. An image whose source
   // reads masks and that has none yields no segments.
@@ -67,7 +72,7 @@ class ImageDescriber {
   RegionSet Regions(const RegionInput& in, ImageDescription* keep = nullptr) const;
 
  private:
-  SuperSegments Expand(const RegionInput& in, ImageDescription* keep) const;
+  SuperSegments Expand(const ImageSegments& seg, ImageDescription* keep) const;
   DescribeOptions options_;
   const GridMapping* grid_;
   const PcaModel* pca_;

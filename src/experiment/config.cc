@@ -265,6 +265,11 @@ std::vector<ConfigField> BuildFields() {
                     Spec().Prefix("p").Applies([](const PipelineConfig& c) {
                       return !Is(c, RegionSourceKind::kPrecomputed) && c.aggregation.method == Aggregation::kGem;
                     })));
+  f.push_back(Field("aggregation_options.gem_negatives", "agg",
+                    "gem over signed features: signed (sign(x)|x|^p, p = 1 is the average) or clamp (max(x, 1e-6)^p)",
+                    VPR_REF(aggregation.gem_negatives), Spec().Applies([](const PipelineConfig& c) {
+                      return !Is(c, RegionSourceKind::kPrecomputed) && c.aggregation.method == Aggregation::kGem;
+                    })));
   f.push_back(Field("iou_filter.psi", "iou", "paper 5.5: drop a database SuperSegment whose IoU with a larger kept one exceeds psi; 1 = off",
                     VPR_REF(iou_filter.psi)));
   f.push_back(Field("pca.enabled", "pca", "whitened PCA + L2 normalisation of the descriptors", VPR_REF(pca.enabled),
@@ -320,8 +325,10 @@ std::vector<ConfigField> BuildFields() {
 
 // The canonical string's groups in order; the descriptor key is the groups up to and including "pca".
 const std::vector<std::string>& Groups() {
-  static const std::vector<std::string> g = {"",   "vocab", "regions", "order", "small", "agg",    "iou",
-                                             "pca", "index", "rank",    "top",   "recall", "junk"};
+  // A field's `applies` may look only at fields of earlier groups (the parser reads them first): the
+  // vocabulary follows the aggregation that uses it.
+  static const std::vector<std::string> g = {"",    "regions", "order", "small", "agg",    "vocab", "iou",
+                                             "pca", "index",   "rank",  "top",   "recall", "junk"};
   return g;
 }
 
@@ -390,7 +397,13 @@ void PipelineConfig::Check() const {
   if (!(aggregation.temperature > 0)) ThrowConfig("aggregation_options.temperature: {} must be > 0", aggregation.temperature);
   if (!(aggregation.p > 0)) ThrowConfig("aggregation_options.p: {} must be > 0", aggregation.p);
   if (!(iou_filter.psi >= 0 && iou_filter.psi <= 1)) ThrowConfig("iou_filter.psi: {} must be in [0, 1]", iou_filter.psi);
-  if (iou_filter.psi < 1) ThrowConfig("iou_filter.psi: {} < 1 is not implemented in this build yet", iou_filter.psi);
+  if (aggregation.method == Aggregation::kGap && r.source != RegionSourceKind::kGlobal)
+    ThrowConfig("aggregation: gap pools the whole image; use it with regions.source = global (sap pools regions)");
+  if (aggregation.method == Aggregation::kSapMask && r.source == RegionSourceKind::kLocal)
+    ThrowConfig("aggregation: sap-mask needs pixel masks, which regions.source = local does not have");
+  if (r.source == RegionSourceKind::kLocal && r.order != 0)
+    ThrowConfig("regions.order: {} has no meaning with regions.source = local (random cells have no adjacency): use 0",
+                r.order);
   // PCA.
   if (pca.enabled) {
     if (pca.fit.n_components < 1) ThrowConfig("pca.components: {} must be >= 1", pca.fit.n_components);
@@ -433,7 +446,7 @@ DescribeOptions PipelineConfig::DescribeFor(bool query) const {
       d.regions.source = RegionSourceKind::kSam;
     }
   }
-  d.need_pixels = !query && iou_filter.psi < 1.0;
+  if (!query) d.iou_psi = iou_filter.psi;
   return d;
 }
 
@@ -451,9 +464,9 @@ std::string PipelineConfig::PcaKey() const {
   // The fit depends on the descriptors before PCA (not on the IoU filter, which comes after) and on the fit
   // options, not on the transform's precision.
   const auto& g = Groups();
-  const size_t agg = std::find(g.begin(), g.end(), "agg") - g.begin();
-  return RenderGroups(*this, 0, agg + 1) + "|pcafit=" +
-         RenderGroups(*this, agg + 2, agg + 3, [](const ConfigField& f) { return f.key != "pca.precision"; })
+  const size_t vocab = std::find(g.begin(), g.end(), "vocab") - g.begin();
+  return RenderGroups(*this, 0, vocab + 1) + "|pcafit=" +
+         RenderGroups(*this, vocab + 2, vocab + 3, [](const ConfigField& f) { return f.key != "pca.precision"; })
              .substr(4);
 }
 

@@ -92,7 +92,7 @@ struct PipelineConfig {
   static PipelineConfig Defaults(RegionSourceKind source);
 
   void Check() const;
-  // e.g. "dinov2_vitg14|vocab=domain|regions=sam|order=3|small=code|agg=vlad-hard|iou=1|
+  // e.g. "dinov2_vitg14|regions=sam|order=3|small=code|agg=vlad-hard|vocab=domain|iou=1|
   //       pca=1024:w:fit:s42:m50000:auto:q10:o-1:x8000:float64|index=flat:k200|rank=simw:global:50:numpy|top=10|
   //       recall=auto:1,5,10|junk=remove:easy-miss"
   // Fields that do not apply (pca.* with PCA off, aggregation_options.p unless gem, ...) are left out.

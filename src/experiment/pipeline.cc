@@ -16,6 +16,7 @@
 #include "io/sklearn_pca.h"
 #include "search/index.h"
 #include "segments/grid.h"
+#include "segments/local.h"
 #include "util/blas.h"
 #include "util/error.h"
 #include "util/log.h"
@@ -117,6 +118,8 @@ struct Run {
   std::optional<FeatureCache> db_features, q_features;
   std::optional<GridMapping> grid;
   int feature_dim = 0;
+  std::optional<int> local_count;  // regions.count = auto resolved
+  int64_t db_segments_before_filter = 0;
   std::optional<Vocabulary> vocab;
   std::string identity;
   fs::path key_dir, pca_dir;
@@ -193,6 +196,14 @@ void Preflight(Run& r, const DatasetContext& ctx) {
                  r.feature_dim, f->path().string(), D);
     r.feature_dim = static_cast<int>(D);
   }
+  if (r.cfg.regions.source == RegionSourceKind::kLocal && !r.cfg.regions.count) {
+    // regions.count = auto: the dataset's mean SAM segments per image (supplementary table 9), both splits.
+    std::vector<int64_t> counts;
+    const MaskCache dbm(r.files.db_masks), qm(r.files.q_masks);
+    for (const auto& n : ds.db_images) counts.push_back(static_cast<int64_t>(dbm.CountMasks(n)));
+    for (const auto& n : ds.q_images) counts.push_back(static_cast<int64_t>(qm.CountMasks(n)));
+    r.local_count = AverageSegmentsPerImage(counts);
+  }
   r.db_in = {"database", &ds.db_images, r.db_masks ? &*r.db_masks : nullptr, &*r.db_features, nullptr, r.feature_dim};
   r.q_in = {"query", &ds.q_images, r.q_masks ? &*r.q_masks : nullptr, &*r.q_features, object ? &ds.objects : nullptr,
             r.feature_dim};
@@ -225,6 +236,12 @@ void ArtefactDirs(Run& r) {
 
 // ---------------- describing images (steps 1-7) ----------------
 
+DescribeOptions DescribeOptionsOf(const Run& r, bool query) {
+  DescribeOptions d = r.cfg.DescribeFor(query);
+  d.local_count = r.local_count;
+  return d;
+}
+
 // Reads image i of a split and computes its raw descriptors (steps 1-6); errors get the dataset, split and
 // image index prepended. Sources without masks read only the features.
 ImageDescription DescribeOne(const SplitInput& in, size_t i, const Dataset& ds, const ImageDescriber& d) {
@@ -235,7 +252,11 @@ ImageDescription DescribeOne(const SplitInput& in, size_t i, const Dataset& ds, 
     if (in.masks) masks = in.masks->Read(name, false, ds.sam_height, ds.sam_width);
     RegionInput ri = MasksInput(masks, static_cast<int64_t>(i));
     ri.image = name;
-    if (in.objects) ri.object_mask = &(*in.objects)[i].mask;
+    ri.split = in.split;
+    if (in.objects) {
+      ri.object_mask = &(*in.objects)[i].mask;
+      ri.object_id = (*in.objects)[i].id;
+    }
     if (in.masks && masks.count() == 0 && !ri.object_mask) {
       // SAM found nothing: the image has no segments (a query with none counts as a miss).
       ImageDescription empty;
@@ -303,6 +324,16 @@ SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const Im
   return out;
 }
 
+// Database segments before the IoU filter: masks per image (read from the cache's index, not the masks), or
+// the source's fixed count.
+int64_t DatabaseSegments(const Run& r, const ImageDescriber& d) {
+  const std::optional<int> fixed = d.FixedCount();
+  if (fixed || !r.db_in.masks) return static_cast<int64_t>(fixed.value_or(1)) * static_cast<int64_t>(r.ds.db_images.size());
+  int64_t total = 0;
+  for (const auto& name : r.ds.db_images) total += static_cast<int64_t>(r.db_in.masks->CountMasks(name));
+  return total;
+}
+
 // SPEC 1.4: database descriptors (float32) for the PCA fit: per image a random subset of
 // int(S * min(1, max_samples / total)) segments, stopping after the image that reaches max_samples.
 // Subsets come from a per-image seeded shuffle (independent of the thread count); with ratio 1 all segments
@@ -311,13 +342,14 @@ std::vector<float> SamplePcaTraining(const Run& r, int64_t* n_samples, double* r
   const SplitInput& in = r.db_in;
   const PipelineConfig& cfg = r.cfg;
   const int64_t n = static_cast<int64_t>(in.names->size());
-  int64_t total = 0;
-  for (const auto& name : *in.names) total += in.masks ? in.masks->CountMasks(name) : 1;
+  DescribeOptions unfiltered = DescribeOptionsOf(r, false);
+  unfiltered.iou_psi = 1.0;  // the fit sees the database before the IoU filter (PipelineConfig::PcaKey)
+  const ImageDescriber raw(unfiltered, *r.grid, r.vocab ? &*r.vocab : nullptr, nullptr, r.feature_dim);
+  const int dim = raw.out_dim();
+  const int64_t total = DatabaseSegments(r, raw);
   if (total == 0) ThrowInput("dataset '{}': the database has no segments to fit a PCA on", r.ds.name);
   const double ratio = std::min(1.0, static_cast<double>(cfg.pca.max_samples) / static_cast<double>(total));
   *ratio_out = ratio;
-  const ImageDescriber raw(cfg.DescribeFor(false), *r.grid, r.vocab ? &*r.vocab : nullptr, nullptr, r.feature_dim);
-  const int dim = raw.out_dim();
   std::vector<float> X;
   int64_t accumulated = 0;
   std::atomic<bool> stop{false};
@@ -432,8 +464,9 @@ void PcaStage(Run& r) {
 void DescribeStage(Run& r) {
   const PcaModel* pca = r.pca ? &*r.pca : nullptr;
   const Vocabulary* vocab = r.vocab ? &*r.vocab : nullptr;
-  const ImageDescriber db(r.cfg.DescribeFor(false), *r.grid, vocab, pca, r.feature_dim);
-  const ImageDescriber q(r.cfg.DescribeFor(true), *r.grid, vocab, pca, r.feature_dim);
+  const ImageDescriber db(DescribeOptionsOf(r, false), *r.grid, vocab, pca, r.feature_dim);
+  const ImageDescriber q(DescribeOptionsOf(r, true), *r.grid, vocab, pca, r.feature_dim);
+  r.db_segments_before_filter = DatabaseSegments(r, db);
   auto t0 = Clock::now();
   r.out.db = DescribeSplit(r.db_in, r.ds, db, r.key_dir, "db", r.threads, r.opt.part_bytes);
   r.times["db_descriptors"] = Seconds(t0);
@@ -611,7 +644,13 @@ void ResultStage(Run& r) {
   j["recall_denominator"] = out.recall.denominator;
   j["queries_without_positives"] = r.recall_options.queries_without_positives;
   j["num_queries"] = out.recall.num_queries;
-  j["segments"] = {{"database", out.db.segments()}, {"query", out.q.segments()}};
+  j["segments"] = {{"database", out.db.segments()}, {"query", out.q.segments()},
+                   {"database_before_iou_filter", r.db_segments_before_filter}};
+  // Table 7's NumSegDb / NumSegIm.
+  j["segments_per_image"] = {
+      {"database", r.ds.db_images.empty() ? 0.0 : double(out.db.segments()) / double(r.ds.db_images.size())},
+      {"query", r.ds.q_images.empty() ? 0.0 : double(out.q.segments()) / double(r.ds.q_images.size())}};
+  if (r.local_count) j["regions_resolved"] = {{"count", *r.local_count}};
   j["descriptor_dim"] = out.db.dim;
   j["index"] = {{"spec", r.index->name()}, {"search_k", cfg.index.search_k}, {"storage_bytes", r.index->StorageBytes()}};
   j["storage_bytes"] = r.index->StorageBytes();

@@ -21,6 +21,8 @@ class GridMapping {
   int num_patches() const { return grid_h_ * grid_w_; }
   int sam_w() const { return sam_w_; }
   int sam_h() const { return sam_h_; }
+  int image_w() const { return image_w_; }
+  int image_h() const { return image_h_; }
   // Base segment masks M (S x N): one row per mask of `masks` (which must be sam_h x sam_w).
   RegionSet MasksToGrid(const ImageMasks& masks) const;
   // One mask given as sam_h x sam_w bytes, OR-pooled into row `row` of `out`.

@@ -14,6 +14,7 @@
 #include "io/caches.h"
 #include "segments/adjacency.h"
 #include "segments/grid.h"
+#include "segments/patches.h"
 #include "segments/regions.h"
 #include "util/enum.h"
 
@@ -63,18 +64,24 @@ struct RegionOptions {
 // One image as a region source sees it.
 struct RegionInput {
   std::string image;               // for error messages
+  std::string split;               // "database" / "query" (seeded per-image choices)
   int64_t index = 0;               // position in its split (seeded per-image choices)
   const ImageMasks* masks = nullptr;  // SAM masks (sources that read them)
   // Object queries: the annotated object at the SAM resolution ([sam_h, sam_w] 0/1), appended as the last
   // segment; null for database images and other sources.
   const std::vector<uint8_t>* object_mask = nullptr;
+  std::string object_id;
 };
 
 // The regions of one image before the order expansion.
 struct ImageSegments {
-  RegionSet base;                   // M: S x N segments on the feature grid
+  RegionSet base;                      // M: S x N segments on the feature grid
   std::optional<Adjacency> adjacency;  // A: what SuperSegments expand over; nullopt = none (order ignored)
-  RegionSet pixels;                 // S x (sam_h * sam_w) pixel masks when asked for (rows() == 0 otherwise)
+  // The base segments as pixel masks at the SAM resolution (sap-mask, the IoU filter), when asked for and
+  // the source has them: the input masks themselves, or masks the source made (patches, object queries).
+  const ImageMasks* pixel_masks() const { return own_masks ? &*own_masks : input_masks; }
+  std::optional<ImageMasks> own_masks;
+  const ImageMasks* input_masks = nullptr;
   // Rows that are the image's descriptors (object queries: only the virtual segment's SuperSegment);
   // empty = all rows.
   std::vector<int> keep_rows;
@@ -84,21 +91,29 @@ class RegionSource {
  public:
   virtual ~RegionSource() = default;
   virtual RegionSourceKind kind() const = 0;
-  // need_adjacency: the order is > 0; need_pixels: the aggregation or the IoU filter needs pixel masks.
-  virtual ImageSegments Segments(const RegionInput& in, bool need_adjacency, bool need_pixels) const = 0;
+  // need_adjacency: the order is > 0; need_masks: the aggregation or the IoU filter needs pixel masks.
+  virtual ImageSegments Segments(const RegionInput& in, bool need_adjacency, bool need_masks) const = 0;
+  // Segments per image when it does not depend on the image (patches, local, global); nullopt = read the masks.
+  virtual std::optional<int> FixedCount() const { return std::nullopt; }
+  // Whether Segments can give pixel masks.
+  virtual bool has_pixel_masks() const { return true; }
 };
 
-// The source named by options.source, on `grid`. Throws ConfigError for a source this build lacks.
-std::unique_ptr<RegionSource> MakeRegionSource(const RegionOptions& options, const GridMapping& grid);
+// The source named by options.source, on `grid`. `count` resolves regions.count = auto for local (the
+// caller computes the dataset's mean segments per image). Throws ConfigError for a source this build lacks.
+std::unique_ptr<RegionSource> MakeRegionSource(const RegionOptions& options, const GridMapping& grid,
+                                               std::optional<int> count = std::nullopt);
 // Whether MakeRegionSource implements `kind` (Check() refuses the others before any work).
 bool RegionSourceAvailable(RegionSourceKind kind);
 
-// SuperSegments S = binarise(binarise(A^o) M) of eq. 1, and the same expansion of the pixel masks when given.
-// Rows not in keep_rows are dropped afterwards.
+// SuperSegments S = binarise(binarise(A^o) M) of eq. 1 (all rows; keep_rows is applied after aggregation).
 struct SuperSegments {
-  RegionSet grid, pixels;
-  BoolMatrix order_adjacency;  // binarise(A^o) (identity without adjacency or for o = 0)
+  RegionSet grid;
+  BoolMatrix order_adjacency;  // binarise(A^o): the expansion (identity without adjacency or for o = 0)
 };
 SuperSegments ExpandSegments(const ImageSegments& segments, int order);
+
+// Rows `rows` of r, in that order.
+RegionSet SelectRows(const RegionSet& r, const std::vector<int>& rows);
 
 }  // namespace vpr

@@ -14,20 +14,20 @@ namespace {
 TEST(PipelineConfig, DefaultsAreTheReleasedCode) {
   const PipelineConfig c;
   EXPECT_EQ(c.CanonicalString(),
-            "dinov2_vitg14|vocab=domain|regions=sam|order=3|small=code|agg=vlad-hard|iou=1|"
+            "dinov2_vitg14|regions=sam|order=3|small=code|agg=vlad-hard|vocab=domain|iou=1|"
             "pca=1024:w:fit:s42:m50000:auto:q10:o-1:x8000:float64|index=flat:k200|rank=simw:global:50:numpy|top=10|"
             "recall=auto:1,5,10|junk=remove:easy-miss");
   EXPECT_EQ(c.DescriptorKey(),
-            "dinov2_vitg14|vocab=domain|regions=sam|order=3|small=code|agg=vlad-hard|iou=1|"
+            "dinov2_vitg14|regions=sam|order=3|small=code|agg=vlad-hard|vocab=domain|iou=1|"
             "pca=1024:w:fit:s42:m50000:auto:q10:o-1:x8000:float64");
-  EXPECT_EQ(c.PcaKey(), "dinov2_vitg14|vocab=domain|regions=sam|order=3|small=code|agg=vlad-hard|"
+  EXPECT_EQ(c.PcaKey(), "dinov2_vitg14|regions=sam|order=3|small=code|agg=vlad-hard|vocab=domain|"
                         "pcafit=1024:w:fit:s42:m50000:auto:q10:o-1:x8000");
   EXPECT_EQ(c, PipelineConfig::Defaults(RegionSourceKind::kSam));
 }
 
 // Configurations touching every field (and the variants' dependent fields).
 std::vector<PipelineConfig> Cases() {
-  std::vector<PipelineConfig> cases(6);
+  std::vector<PipelineConfig> cases(11);
   cases[1].regions.order = 0;
   cases[1].pca.enabled = false;
   cases[1].ranking.method = RankMethod::kMaxSeg;
@@ -58,6 +58,22 @@ std::vector<PipelineConfig> Cases() {
   cases[5].regions.source = RegionSourceKind::kObject;
   cases[5].regions.object_query = ObjectQuery::kSegmentToGlobal;
   cases[5].regions.order = 1;
+  cases[6].aggregation.method = Aggregation::kSap;  // no vocabulary: `vocab=-`
+  cases[7].aggregation.method = Aggregation::kVladSoft;
+  cases[7].aggregation.temperature = 0.05;
+  cases[7].aggregation.soft_definition = SoftVladDefinition::kNetVlad;
+  cases[8].aggregation.method = Aggregation::kGem;
+  cases[8].aggregation.p = 4.5;
+  cases[8].aggregation.gem_negatives = GemNegatives::kClamp;
+  cases[9] = PipelineConfig::Defaults(RegionSourceKind::kPatches);
+  cases[9].regions.patch_size = 16;
+  cases[9].regions.order = 1;
+  cases[10] = PipelineConfig::Defaults(RegionSourceKind::kLocal);
+  cases[10].regions.count = 5;
+  cases[10].regions.seed = 3;
+  cases[10].aggregation.method = Aggregation::kSapMask;
+  cases[10].regions.count = std::nullopt;
+  cases[10].aggregation.method = Aggregation::kSap;
   return cases;
 }
 

@@ -1,0 +1,207 @@
+// Every variant of issue 6 end to end through RunPipeline on the synthetic `tiny` world: region sources,
+// aggregations, the IoU filter, object-of-interest queries and evaluation conventions. Small and fast; the
+// assertions are on what each variant must do (segment counts, the canonical string, psi = 1 = no filter),
+// not on recall values.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+
+#include "datasets/dataset.h"
+#include "experiment/pipeline.h"
+#include "synth/synth.h"
+#include "test_support.h"
+
+namespace vpr {
+namespace {
+
+class Variants : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = new fs::path(fs::temp_directory_path() / ("vprbench-variants-" + std::to_string(::getpid())));
+    fs::remove_all(*root_);
+    synth::SynthOptions o = synth::SynthOptions::Preset("tiny");
+    o.threads = 2;
+    synth::WriteSynthDataset(o, *root_);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*root_);
+    delete root_;
+  }
+  static Dataset Load() {
+    DatasetContext ctx;
+    ctx.data_root = *root_;
+    return LoadDatasetFile(*root_ / "dataset.yaml", ctx);
+  }
+  static RunOutput Run(const PipelineConfig& c, const Dataset& ds, int threads = 2) {
+    DatasetContext ctx;
+    ctx.data_root = *root_;
+    RunOptions o;
+    o.threads = threads;
+    return RunPipeline(ds, c, ctx, o);
+  }
+  static PipelineConfig Base(RegionSourceKind source = RegionSourceKind::kSam) {
+    PipelineConfig c = PipelineConfig::Defaults(source);
+    c.pca.fit.n_components = 32;
+    c.eval.recall_at = {1, 5};
+    return c;
+  }
+  static fs::path* root_;
+};
+fs::path* Variants::root_ = nullptr;
+
+void ExpectSane(const RunOutput& out, const PipelineConfig& c) {
+  EXPECT_EQ(out.result["config"], c.CanonicalString());
+  EXPECT_EQ(PipelineConfig::FromCanonicalString(out.result["config"]), c.Normalized());
+  for (double r : out.recall.recall) {
+    EXPECT_GE(r, 0.0);
+    EXPECT_LE(r, 1.0);
+  }
+}
+
+TEST_F(Variants, PatchesGiveTheLayoutCountPerImage) {
+  const Dataset ds = Load();
+  PipelineConfig c = Base(RegionSourceKind::kPatches);
+  c.regions.patch_size = 64;  // 224 x 168 -> 4 x 3 patches (the last row and column cut)
+  const RunOutput out = Run(c, ds);
+  ExpectSane(out, c);
+  EXPECT_EQ(out.db.segments(), static_cast<int64_t>(ds.db_images.size()) * 12);
+  EXPECT_EQ(out.q.segments(), static_cast<int64_t>(ds.q_images.size()) * 12);
+  EXPECT_DOUBLE_EQ(out.result["segments_per_image"]["database"].get<double>(), 12.0);
+  // With an order the 8-neighbourhood expands them (same count, larger regions, other descriptors).
+  c.regions.order = 1;
+  const RunOutput o1 = Run(c, ds);
+  EXPECT_EQ(o1.db.segments(), out.db.segments());
+  EXPECT_NE(o1.db.data, out.db.data);
+}
+
+TEST_F(Variants, LocalCellsAreSeededAndAutoCountsTheMasks) {
+  const Dataset ds = Load();
+  PipelineConfig c = Base(RegionSourceKind::kLocal);
+  const RunOutput a = Run(c, ds, 1);
+  ExpectSane(a, c);
+  const int n = a.result["regions_resolved"]["count"].get<int>();
+  EXPECT_GE(n, 1);
+  EXPECT_EQ(a.db.segments(), static_cast<int64_t>(ds.db_images.size()) * n);
+  const RunOutput b = Run(c, ds, 2);
+  EXPECT_EQ(a.db.data, b.db.data);  // same cells at any thread count
+  c.regions.seed = 7;
+  c.regions.count = 5;
+  const RunOutput d = Run(c, ds);
+  EXPECT_EQ(d.db.segments(), static_cast<int64_t>(ds.db_images.size()) * 5);
+  EXPECT_EQ(d.result["seeds"]["regions"], 7);
+  EXPECT_THROW_WITH(
+      [&] {
+        PipelineConfig bad = c;
+        bad.regions.order = 1;
+        bad.Check();
+      }(),
+      "regions.order", "local");
+}
+
+TEST_F(Variants, EveryAggregationRuns) {
+  const Dataset ds = Load();
+  for (const auto& [m, dim] : std::vector<std::pair<Aggregation, int>>{{Aggregation::kVladSoft, 32 * 64},
+                                                                        {Aggregation::kSap, 64},
+                                                                        {Aggregation::kSapMask, 64},
+                                                                        {Aggregation::kGem, 64}}) {
+    SCOPED_TRACE(std::string(EnumName(m)));
+    PipelineConfig c = Base();
+    c.regions.order = 1;
+    c.pca.enabled = false;
+    c.aggregation.method = m;
+    const RunOutput out = Run(c, ds);
+    ExpectSane(out, c);
+    EXPECT_EQ(out.db.dim, dim);
+    EXPECT_GT(out.db.segments(), static_cast<int64_t>(ds.db_images.size()));
+    // Rows are unit vectors (the pooling methods are normalised like the reference's normalizeFeat).
+    double n2 = 0;
+    for (int d = 0; d < out.db.dim; ++d) n2 += double(out.db.data[d]) * out.db.data[d];
+    EXPECT_NEAR(n2, 1.0, 1e-5);
+  }
+  // gap pools whole images; with PCA.
+  PipelineConfig g = Base(RegionSourceKind::kGlobal);
+  g.aggregation.method = Aggregation::kGap;
+  const RunOutput out = Run(g, ds);
+  ExpectSane(out, g);
+  EXPECT_EQ(out.db.segments(), static_cast<int64_t>(ds.db_images.size()));
+  EXPECT_EQ(out.result["vocabulary"], nullptr);  // pooling needs no vocabulary
+  PipelineConfig bad = Base();
+  bad.aggregation.method = Aggregation::kGap;
+  EXPECT_THROW_WITH(bad.Check(), "gap", "global");
+}
+
+TEST_F(Variants, IouFilterKeepsEverythingAtOneAndFewerBelow) {
+  const Dataset ds = Load();
+  PipelineConfig c = Base();
+  c.pca.enabled = false;
+  const RunOutput all = Run(c, ds);
+  c.iou_filter.psi = 1.0;
+  EXPECT_EQ(Run(c, ds).db.data, all.db.data);
+  c.iou_filter.psi = 0.4;
+  const RunOutput some = Run(c, ds);
+  ExpectSane(some, c);
+  EXPECT_LT(some.db.segments(), all.db.segments());
+  EXPECT_EQ(some.q.segments(), all.q.segments());  // database side only
+  EXPECT_EQ(some.result["segments"]["database_before_iou_filter"], all.db.segments());
+  EXPECT_LT(some.result["storage_bytes"].get<int64_t>(), all.result["storage_bytes"].get<int64_t>());
+  EXPECT_TRUE(some.result.contains("retrieval_ms_per_query"));
+}
+
+// Table 4's four methods on object queries: one object per query (a box in the middle of the query image).
+TEST_F(Variants, ObjectQueriesExpressTable4) {
+  Dataset ds = Load();
+  ds.objects.clear();
+  for (const auto& q : ds.q_images) {
+    OoiObject o;
+    o.id = "obj-" + q;
+    o.image = q;
+    o.shape = "box";
+    o.width = ds.sam_width;
+    o.height = ds.sam_height;
+    o.mask.assign(static_cast<size_t>(o.width) * o.height, 0);
+    for (int y = o.height / 4; y < 3 * o.height / 4; ++y)
+      for (int x = o.width / 4; x < 3 * o.width / 4; ++x) o.mask[static_cast<size_t>(y) * o.width + x] = 1;
+    ds.objects.push_back(std::move(o));
+  }
+  const int64_t nq = static_cast<int64_t>(ds.q_images.size());
+  PipelineConfig segvlad = Base();
+  segvlad.regions.source = RegionSourceKind::kObject;
+  PipelineConfig order0 = segvlad;
+  order0.regions.order = 0;
+  PipelineConfig s2g = order0;
+  s2g.regions.object_query = ObjectQuery::kSegmentToGlobal;
+  s2g.pca.enabled = false;
+  PipelineConfig g2g = Base(RegionSourceKind::kGlobal);
+  for (const PipelineConfig* c : {&segvlad, &order0, &s2g, &g2g}) {
+    SCOPED_TRACE(c->CanonicalString());
+    const RunOutput out = Run(*c, ds);
+    ExpectSane(out, *c);
+    EXPECT_EQ(out.q.segments(), nq);  // one query descriptor per object
+  }
+  EXPECT_EQ(Run(s2g, ds).db.segments(), static_cast<int64_t>(ds.db_images.size()));
+  // Without objects the source is refused before any work.
+  EXPECT_THROW_WITH(Run(segvlad, Load()), "regions.source: object", "ooi");
+}
+
+TEST_F(Variants, JunkCountedAsMissNeverRaisesRecall) {
+  Dataset ds = Load();
+  // Three non-positive database images of each query are junk.
+  for (size_t q = 0; q < ds.gt.junk.size(); ++q) {
+    const auto& pos = ds.gt.positives[q];
+    ds.gt.junk[q].clear();
+    for (int64_t i = 0; i < static_cast<int64_t>(ds.db_images.size()) && ds.gt.junk[q].size() < 3; ++i)
+      if (std::find(pos.begin(), pos.end(), i) == pos.end()) ds.gt.junk[q].push_back(i);
+  }
+  PipelineConfig c = Base();
+  c.pca.enabled = false;
+  const RunOutput removed = Run(c, ds);
+  c.eval.junk = JunkRule::kMiss;
+  const RunOutput missed = Run(c, ds);
+  for (size_t k = 0; k < removed.recall.recall.size(); ++k) EXPECT_LE(missed.recall.recall[k], removed.recall.recall[k]);
+  EXPECT_EQ(missed.result["options"]["eval"]["junk"], "miss");
+}
+
+}  // namespace
+}  // namespace vpr

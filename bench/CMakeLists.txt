@@ -11,3 +11,7 @@ target_link_libraries(bench_pca_fit PRIVATE vpr_aggregate CLI11::CLI11)
 # (b) per-image SuperSegment VLAD + PCA on the Pitts30K-shaped synthetic preset vs the sgemm lower bound.
 add_executable(bench_aggregate aggregate_bench.cc)
 target_link_libraries(bench_aggregate PRIVATE vpr_experiment vpr_synth CLI11::CLI11)
+
+# Per-image cost of each aggregation of issue 6 (hard / soft VLAD, SAP, sap-mask, GAP, GeM) vs its GEMM bound.
+add_executable(bench_aggregate_variants aggregate_variants_bench.cc)
+target_link_libraries(bench_aggregate_variants PRIVATE vpr_aggregate CLI11::CLI11)

@@ -6,6 +6,7 @@
 
 #include "commands.h"
 #include "synth/synth.h"
+#include "synth/variants.h"
 #include "util/strings.h"
 
 namespace vpr::cli {
@@ -18,7 +19,7 @@ Command SynthCommand() {
               std::optional<uint64_t> seed;
               std::optional<int> db, queries, dim, threads, without_positives;
               std::optional<double> masks_per_image;
-              bool no_edge_cases = false, with_collinear = false;
+              bool no_edge_cases = false, with_collinear = false, variants = false;
             };
             auto f = std::make_shared<Flags>();
             sub.add_option("--preset", f->preset, "Preset: " + Join(synth::SynthOptions::PresetNames(), ", "))
@@ -35,6 +36,9 @@ Command SynthCommand() {
             sub.add_flag("--no-edge-cases", f->no_edge_cases, "Omit the 1/2/3/4-mask and duplicate-centroid images");
             sub.add_flag("--with-collinear", f->with_collinear,
                          "Add a database and a query image whose mask centroids are collinear (vertical stripes)");
+            sub.add_flag("--variants", f->variants,
+                         "Also write what the pipeline variants need: ooi_annotations.json + dataset_ooi.yaml (objects "
+                         "of interest) and global_descriptors.h5 (precomputed global descriptors)");
             sub.add_option("--threads", f->threads, "Worker threads (0 = automatic; outputs do not depend on it)");
             return [f] {
               synth::SynthOptions o = synth::SynthOptions::Preset(f->preset);
@@ -50,6 +54,7 @@ Command SynthCommand() {
               if (f->threads) o.threads = *f->threads;
               o.Check();
               const synth::SynthSummary s = synth::WriteSynthDataset(o, f->out);
+              if (f->variants) synth::WriteSynthVariantFiles(synth::BuildWorld(o), f->out);
               fmt::print("{}\n", s.paths.dataset_yaml.string());
               return 0;
             };

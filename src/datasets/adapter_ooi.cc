@@ -7,6 +7,7 @@
 #include "datasets/ooi.h"
 #include "datasets/positives.h"
 #include "util/error.h"
+#include "util/log.h"
 
 namespace vpr {
 namespace {
@@ -58,9 +59,24 @@ void OoiAdapter(const AdapterContext& c, Options& o, Dataset& ds) {
   ds.gt.rule = "ooi-annotations";
   ds.gt.source = file.string();
   ds.gt.notes = "one query per annotated object; q_images may repeat";
+  // Objects without positives stay queries (a miss, or skipped by eval.queries_without_positives): reported,
+  // never dropped silently.
+  const std::vector<std::string> lonely = ObjectsWithoutPositives(ds);
+  if (!lonely.empty()) {
+    const std::string names = fmt::format("{}", fmt::join(lonely, ", "));
+    ds.gt.notes += fmt::format("; {} objects without positives: {}", lonely.size(), names);
+    LogWarn("{}: {} of {} objects have no positives: {}", w, lonely.size(), ds.objects.size(), names);
+  }
 }
 
 }  // namespace
+
+std::vector<std::string> ObjectsWithoutPositives(const Dataset& ds) {
+  std::vector<std::string> out;
+  for (size_t i = 0; i < ds.objects.size() && i < ds.gt.positives.size(); ++i)
+    if (ds.gt.positives[i].empty()) out.push_back(ds.objects[i].id);
+  return out;
+}
 
 void RegisterOoiAdapter(std::vector<AdapterInfo>& r) {
   r.push_back({"ooi",

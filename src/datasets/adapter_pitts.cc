@@ -1,6 +1,7 @@
 // Pitts30K test (SPEC section 3): positives within 25 m in 2-D UTM, from the VG file names
 // (source: names, the SegVLAD code's way) or from NetVLAD's pitts30k_test.mat (source: mat): MAT v5 struct
 // dbStruct with dbImageFns / qImageFns (cell arrays of relative paths) and utmDb / utmQ (2 x N).
+// image_order: folders (default, natural sort) | npy (database.npy / queries.npy, see AdoptNpyOrder).
 #include "datasets/adapter.h"
 #include "datasets/image_lists.h"
 #include "datasets/matfile.h"
@@ -39,15 +40,38 @@ std::vector<std::string> NaturalKeys(const std::vector<std::string>& mat_names, 
   return Permute(keys, order);
 }
 
+// image_order: npy: the image lists of database.npy / queries.npy (the order the reference's get_gt uses)
+// replace the natural-sorted folder lists, with a warning naming the first difference when they differ.
+void AdoptNpyOrder(std::vector<std::string>& images, const fs::path& npy, const std::string& what) {
+  std::vector<std::string> keys = KeysOf(ReadNameList(npy, what), what);
+  if (keys != images) {
+    size_t i = 0;
+    while (i < keys.size() && i < images.size() && keys[i] == images[i]) ++i;
+    LogWarn("{}: the order of {} ({} images) differs from the natural-sorted image list ({} images) from position {} "
+            "('{}' vs '{}'); using the .npy order",
+            what, npy.string(), keys.size(), images.size(), i, i < keys.size() ? keys[i] : "(end)",
+            i < images.size() ? images[i] : "(end)");
+  }
+  images = std::move(keys);
+}
+
 void PittsAdapter(const AdapterContext& c, Options& o, Dataset& ds) {
   const std::string source = o.Choice("source", "names", {"names", "mat"});
   const double radius = o.Double("radius", 25.0);
   const fs::path mat_path = o.Path("mat", "pitts30k_test.mat");
   const std::string var = o.Str("struct", "dbStruct");
+  const std::string image_order = o.Choice("image_order", "folders", {"folders", "npy"});
+  const fs::path db_npy = o.Path("db_npy", "database.npy"), q_npy = o.Path("q_npy", "queries.npy");
   o.Finish();
   const std::string w = "dataset " + c.dataset;
+  if (image_order == "npy" && source != "names")
+    ThrowConfig("{}: image_order: npy needs source: names (the .mat lists its own image order)", w);
   if (source == "names") {
     RequireImages(ds, c, true, true);
+    if (image_order == "npy") {
+      AdoptNpyOrder(ds.db_images, db_npy, w + " database");
+      AdoptNpyOrder(ds.q_images, q_npy, w + " queries");
+    }
     const Points db = VgUtmPoints(ds.db_images, w + " database");  // database errors first
     const Points q = VgUtmPoints(ds.q_images, w + " queries");
     ds.gt = RadiusGroundTruth(db, q, radius, "utm-radius", "m", "VG file names (@easting@northing@...)", w);

@@ -68,17 +68,31 @@ void VpairAdapter(const AdapterContext& c, Options& o, Dataset& ds) {
 }
 
 // InsideOut: positives within `radius` (50 m) of the coordinates in gps_db_correct.pkl / gps_q_new.pkl
-// (row i = natural-order image i; arrays [n, 2] or lists of pairs), as the SegVLAD code's get_positives.
+// (row i = natural-order image i; arrays [n, k] or lists of rows), as the SegVLAD code's get_positives.
+// `gps_columns: all` (default): every column, as sklearn's NearestNeighbors does (k <= 3, the same k in both
+// files, else an error); `gps_columns: 2`: the file must have exactly 2 columns (an error names the file and k).
 void InsideOutAdapter(const AdapterContext& c, Options& o, Dataset& ds) {
   const fs::path dbf = o.Path("db_gps", "gps_db_correct.pkl");
   const fs::path qf = o.Path("q_gps", "gps_q_new.pkl");
   const double radius = o.Double("radius", 50.0);
+  const std::string columns = o.Choice("gps_columns", "all", {"all", "2"});
   o.Finish();
   RequireImages(ds, c, true, true);
   for (const auto& f : {dbf, qf})
     if (!fs::exists(f)) ThrowInput("dataset {}: coordinates pickle {} does not exist", c.dataset, f.string());
-  const Points db = PointsOf(*py::LoadPickle(dbf), 2, dbf.string());
-  const Points q = PointsOf(*py::LoadPickle(qf), 2, qf.string());
+  const Points db = PointsOfAllColumns(*py::LoadPickle(dbf), dbf.string());
+  const Points q = PointsOfAllColumns(*py::LoadPickle(qf), qf.string());
+  for (const auto& [p, f] : {std::pair{&db, &dbf}, std::pair{&q, &qf}}) {
+    if (columns == "2" && p->dim != 2)
+      ThrowInput("dataset {}: {} has {} coordinate columns; gps_columns: 2 needs exactly 2 (use gps_columns: all to "
+                 "use every column, as sklearn does)", c.dataset, f->string(), p->dim);
+    if (p->dim > 3)
+      ThrowInput("dataset {}: {} has {} coordinate columns; the radius search supports at most 3", c.dataset,
+                 f->string(), p->dim);
+  }
+  if (db.dim != q.dim)
+    ThrowInput("dataset {}: {} has {} coordinate columns but {} has {}", c.dataset, dbf.string(), db.dim, qf.string(),
+               q.dim);
   if (db.size() != ds.db_images.size())
     ThrowInput("dataset {}: {} has {} coordinates for {} database images", c.dataset, dbf.string(), db.size(),
                ds.db_images.size());

@@ -127,4 +127,8 @@ nlohmann::json DatasetSummary(const Dataset& ds);
 // Adapter names with a one-line summary each (for `vprbench datasets list --adapters` and the docs).
 std::vector<std::pair<std::string, std::string>> KnownAdapters();
 
+// OOI datasets: the ids of the objects (queries) without any positive, in query order (the adapter also
+// logs them and lists them in gt.notes; results should report the count and the names).
+std::vector<std::string> ObjectsWithoutPositives(const Dataset& ds);
+
 }  // namespace vpr

@@ -158,4 +158,25 @@ Points PointsOf(const py::Value& v, int dims, std::string_view what) {
   return p;
 }
 
+Points PointsOfAllColumns(const py::Value& v, std::string_view what) {
+  int64_t k = 0;
+  if (v.kind == py::Kind::kNdArray && !v.array.is_object()) {
+    if (v.array.shape.size() != 2 || v.array.shape[1] < 1)
+      ThrowInput("{}: expected a coordinates array [n, k], found shape [{}]", what, fmt::join(v.array.shape, ", "));
+    k = v.array.shape[1];
+  } else {
+    const std::vector<py::ValuePtr> rows = TopRows(v, what);
+    for (size_t r = 0; r < rows.size(); ++r) {
+      const py::Value& row = *rows[r];
+      const int64_t n = row.kind == py::Kind::kNdArray && !row.array.is_object()
+                            ? row.array.size()
+                            : (IsSequenceValue(row) ? static_cast<int64_t>(TopRows(row, what).size()) : 0);
+      if (r == 0) k = n;
+      if (n != k || n < 1)
+        ThrowInput("{}[{}]: has {} coordinates but row 0 has {} (all rows need the same columns)", what, r, n, k);
+    }
+  }
+  return PointsOf(v, static_cast<int>(k), what);
+}
+
 }  // namespace vpr

@@ -30,5 +30,8 @@ bool IsSequenceValue(const py::Value& v);
 // Coordinates: a numeric array [n, >= dims] or a sequence of n sequences of >= dims numbers; the first
 // `dims` columns are used.
 Points PointsOf(const py::Value& v, int dims, std::string_view what);
+// Every column of an [n, k] array or list of equal-length rows (k >= 1), as sklearn's NearestNeighbors uses
+// them; throws naming `what` and the row for rows of different lengths.
+Points PointsOfAllColumns(const py::Value& v, std::string_view what);
 
 }  // namespace vpr

@@ -359,6 +359,7 @@ std::string File::ReadStringAttribute(const std::string& obj_path, const std::st
   if (H5Tis_variable_str(ftype.get()) > 0) {
     Id mem(H5Tcopy(H5T_C_S1), H5Tclose);
     H5Tset_size(mem.get(), H5T_VARIABLE);
+    H5Tset_cset(mem.get(), H5Tget_cset(ftype.get()));  // UTF-8 (h5py's default) has no conversion to ASCII
     char* s = nullptr;
     if (H5Aread(a.get(), mem.get(), &s) < 0) Fail("cannot read attribute '" + name + "' of", obj_path);
     std::string out = s ? s : "";

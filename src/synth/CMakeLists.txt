@@ -1,5 +1,5 @@
 # vpr_synth: seeded synthetic datasets in the original SegVLAD cache layout (`vprbench synth`).
 vpr_add_library(vpr_synth
-  SOURCES rng.cc options.cc world.cc masks.cc kmeans.cc synth.cc
+  SOURCES rng.cc options.cc world.cc masks.cc kmeans.cc synth.cc variants.cc
   DEPS vpr_util vpr_io vpr_aggregate
   PRIVATE_DEPS Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -314,3 +314,60 @@ TEST_F(GenericAdapters, VgNamesGiveReadableErrors) {
 
 }  // namespace
 }  // namespace vpr
+
+namespace vpr {
+namespace {
+
+TEST(AdapterVariants, PittsImageOrderFromNpyLists) {
+  const fs::path root = test::TempDir();
+  const std::vector<Pos> db = {{584210, 4477126}, {584220, 4477126}, {584300, 4477126}};
+  const std::vector<Pos> q = {{584215, 4477146}, {584290, 4477126}};
+  const test::Layout l = test::WritePitts30k(root, db, q, false);
+  const Dataset a = LoadDataset(YAML::Node("pitts30k"), Ctx(root));
+  // database.npy lists the database in reverse (with folders, as the reference's lists do); queries.npy as is.
+  std::vector<std::string> rev;
+  for (auto it = a.db_images.rbegin(); it != a.db_images.rend(); ++it) rev.push_back("database/" + *it);
+  SaveNpy(l.root / "database.npy", py::NdArray::FromStrings({static_cast<int64_t>(rev.size())}, rev));
+  SaveNpy(l.root / "queries.npy", py::NdArray::FromStrings({static_cast<int64_t>(a.q_images.size())}, a.q_images));
+  const Dataset b = LoadDataset(Yaml("{name: pitts30k, ground_truth: {image_order: npy}}"), Ctx(root));
+  EXPECT_EQ(b.db_images, (std::vector<std::string>(a.db_images.rbegin(), a.db_images.rend())));
+  EXPECT_EQ(b.q_images, a.q_images);
+  EXPECT_EQ(b.gt.positives, (std::vector<P>{{1, 2}, {0}}));  // a's {0, 1}, {2} in the reversed order
+  EXPECT_THROW_WITH(LoadDataset(Yaml("{name: pitts30k, ground_truth: {image_order: npy, source: mat}}"), Ctx(root)),
+                    "image_order: npy needs source: names");
+}
+
+TEST(AdapterVariants, InsideOutUsesAllGpsColumnsOrFailsClearly) {
+  const fs::path root = test::TempDir();
+  test::WriteInsideOut(root, {{0, 0}, {0, 0}, {30, 40}}, {{0, 0}});
+  // Third column (altitude): db 2 is 50.01 m away in 3-D (a positive with the first two columns only).
+  const fs::path dir = root / "InsideOut";
+  py::SavePickle(dir / "gps_db_correct.pkl",
+                 *py::Value::Array(py::NdArray::FromDoubles({3, 3}, {0, 0, 0, 0, 0, 40, 30, 40, 1})));
+  py::SavePickle(dir / "gps_q_new.pkl", *py::Value::Array(py::NdArray::FromDoubles({1, 3}, {0, 0, 0})));
+  const Dataset ds = LoadDataset(YAML::Node("insideout"), Ctx(root));
+  EXPECT_EQ(ds.gt.positives, (std::vector<P>{{0, 1}}));
+  EXPECT_THROW_WITH(LoadDataset(Yaml("{name: insideout, ground_truth: {gps_columns: 2}}"), Ctx(root)),
+                    "gps_db_correct.pkl has 3 coordinate columns", "gps_columns: 2");
+  py::SavePickle(dir / "gps_q_new.pkl", *py::Value::Array(py::NdArray::FromDoubles({1, 2}, {0, 0})));
+  EXPECT_THROW_WITH(LoadDataset(YAML::Node("insideout"), Ctx(root)), "has 3 coordinate columns but",
+                    "gps_q_new.pkl has 2");
+}
+
+TEST(AdapterVariants, OoiObjectsWithoutPositivesAreReported) {
+  const fs::path root = test::TempDir();
+  test::WriteBaiduOoi(root, 3, 4);
+  const fs::path file = root / "baidu" / "ooi_annotations.json";
+  std::string js = ReadFile(file);
+  // Object ooi-1 loses its positives.
+  const size_t at = js.find("\"positives\": [", js.find("\"ooi-1\""));
+  js.replace(at, js.find(']', at) - at + 1, "\"positives\": []");
+  WriteFileAtomic(file, js);
+  const Dataset ds = LoadDataset(YAML::Node("baidu_ooi"), Ctx(root));
+  EXPECT_EQ(ds.q_images.size(), 4u);  // kept as a query
+  EXPECT_EQ(ObjectsWithoutPositives(ds), (std::vector<std::string>{"ooi-1"}));
+  EXPECT_NE(ds.gt.notes.find("1 objects without positives: ooi-1"), std::string::npos) << ds.gt.notes;
+}
+
+}  // namespace
+}  // namespace vpr

@@ -48,6 +48,16 @@ void CheckShape(const RegionSet& regions, int num_patches, int dim, const char* 
 
 double SignedPow(double x, double p) { return std::copysign(std::pow(std::abs(x), p), x); }
 
+// sign(x)|x|^p by repeated multiplication for small integral p (the default p = 3): N*D calls of pow dominate
+// GeM's cost otherwise.
+double SignedPowFast(double x, double p, int integral_p) {
+  if (integral_p <= 0) return SignedPow(x, p);
+  const double a = std::abs(x);
+  double r = a;
+  for (int i = 1; i < integral_p; ++i) r *= a;
+  return std::copysign(r, x);
+}
+
 }  // namespace
 
 std::vector<float> NormalizedPatchFeatures(const FeatureGrid& grid) {
@@ -94,12 +104,13 @@ void GemPool(const float* features, int num_patches, int dim, const RegionSet& r
       scale[d] = std::max(scale[d], clamp ? std::max(x, 1e-6) : std::abs(x));
     }
   for (auto& s : scale) s = s > 0 ? s : 1.0;
+  const int integral_p = options.p == std::round(options.p) && options.p <= 16 ? static_cast<int>(options.p) : 0;
   std::vector<double> T(static_cast<size_t>(N) * D);
   for (int q = 0; q < N; ++q)
     for (int d = 0; d < D; ++d) {
       const double x = features[static_cast<size_t>(q) * D + d];
       const double v = clamp ? std::max(x, 1e-6) : x;
-      T[static_cast<size_t>(q) * D + d] = SignedPow(v / scale[d], options.p);
+      T[static_cast<size_t>(q) * D + d] = SignedPowFast(v / scale[d], options.p, integral_p);
     }
   MeanOverRegions(regions, T.data(), D, out);
   const double inv_p = 1.0 / options.p;

@@ -1,6 +1,6 @@
-// `vprbench vocab build --features FILE... --out c_centers.pt`: a VLAD vocabulary by cosine k-means
-// (aggregate/vocab_build.h; SPEC 1.3): `--map` applies the map-vocabulary sampling rule to a dataset's own
-// database features; several --features files make a domain vocabulary (with --every N per file).
+// `vprbench vocab build (--features FILE | --dataset NAME)... --out c_centers.pt`: a VLAD vocabulary by cosine
+// k-means (aggregate/vocab_build.h; SPEC 1.3): `--map` applies the map-vocabulary sampling rule to a dataset's
+// own database features; several sources make a domain vocabulary (with --every N per source).
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -8,6 +8,7 @@
 
 #include "aggregate/vocab_build.h"
 #include "commands.h"
+#include "datasets/dataset.h"
 #include "util/error.h"
 
 namespace vpr::cli {
@@ -16,7 +17,8 @@ Command VocabCommand() {
   return {"vocab", "Build a VLAD vocabulary (cosine k-means) from DINO feature caches and write c_centers.pt",
           [](CLI::App& sub) -> std::function<int()> {
             struct Flags {
-              std::vector<std::string> features;
+              std::vector<std::string> features, datasets;
+              std::string data_root, backbone = "dinov2_vitg14";
               std::vector<int> every;
               bool map_rule = false;
               std::string out;
@@ -26,9 +28,13 @@ Command VocabCommand() {
             sub.require_subcommand(1);
             CLI::App* b = sub.add_subcommand("build", "Fit the vocabulary and write it as a torch.save file");
             b->add_option("--features", f->features, "DINO feature cache(s) {dataset}_r_dino_{W}.h5 (database side)")
-                ->required();
+            ;
+            b->add_option("--dataset", f->datasets,
+                          "Dataset name(s) or descriptor(s): their database features and image lists (after --features)");
+            b->add_option("--data-root", f->data_root, "Folder holding the datasets (default: $VPRBENCH_DATA)");
+            b->add_option("--backbone", f->backbone, "Cache set of --dataset descriptors")->capture_default_str();
             b->add_option("--every", f->every,
-                          "Use every N-th image of each --features file (one value for all, or one per file)");
+                          "Use every N-th image of each source (one value for all, or one per source, in order)");
             b->add_flag("--map", f->map_rule,
                         "Map-vocabulary rule: > 2000 images -> a seeded 30% image sample and a [::2, ::2] subsample");
             b->add_option("--clusters", f->o.clusters, "Number of clusters C")->capture_default_str();
@@ -40,17 +46,21 @@ Command VocabCommand() {
             b->add_option("--threads", f->o.threads, "Worker threads (0 = automatic; the result does not depend on it)");
             b->add_option("--out", f->out, "Output c_centers.pt")->required();
             return [f] {
-              if (!f->every.empty() && f->every.size() != 1 && f->every.size() != f->features.size())
-                ThrowConfig("--every was given {} times for {} --features files: give it once or once per file",
-                            f->every.size(), f->features.size());
               std::vector<VocabularySource> sources;
-              for (size_t i = 0; i < f->features.size(); ++i) {
-                VocabularySource s;
-                s.features = f->features[i];
-                s.image_step = f->every.empty() ? 1 : f->every[f->every.size() == 1 ? 0 : i];
-                s.map_rule = f->map_rule;
-                sources.push_back(std::move(s));
+              for (const auto& file : f->features) sources.push_back({file, {}, 1, f->map_rule});
+              if (!f->datasets.empty()) {
+                const DatasetContext ctx = MakeDatasetContext(f->data_root);
+                for (const auto& name : f->datasets) {
+                  const Dataset ds = LoadDataset(YAML::Node(name), ctx);
+                  sources.push_back({ds.Caches(f->backbone).db_features, ds.db_images, 1, f->map_rule});
+                }
               }
+              if (sources.empty()) ThrowConfig("vocab build: give at least one --features file or --dataset");
+              if (!f->every.empty() && f->every.size() != 1 && f->every.size() != sources.size())
+                ThrowConfig("--every was given {} times for {} sources: give it once or once per source",
+                            f->every.size(), sources.size());
+              for (size_t i = 0; i < sources.size() && !f->every.empty(); ++i)
+                sources[i].image_step = f->every[f->every.size() == 1 ? 0 : i];
               KMeansResult fit;
               const Vocabulary v = BuildVocabulary(sources, f->o, &fit);
               SaveVocabulary(v, f->out);

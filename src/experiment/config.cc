@@ -389,6 +389,8 @@ void PipelineConfig::Check() const {
                 EnumName(r.source));
   if (r.patch_size < 1) ThrowConfig("regions.patch_size: {} must be >= 1 pixel", r.patch_size);
   if (r.count && *r.count < 1) ThrowConfig("regions.count: {} must be >= 1 (or auto)", *r.count);
+  if (r.source == RegionSourceKind::kPrecomputed && pca.enabled)
+    ThrowConfig("pca.enabled: precomputed descriptors are evaluated as they are (set pca: false)");
   if (r.source == RegionSourceKind::kPrecomputed && r.descriptors.empty())
     ThrowConfig("regions.descriptors: a file is needed with regions.source = precomputed");
   // Aggregation.

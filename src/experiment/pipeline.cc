@@ -13,6 +13,7 @@
 #include "describe/describer.h"
 #include "eval/revisitop.h"
 #include "io/caches.h"
+#include "io/global_descriptors.h"
 #include "io/sklearn_pca.h"
 #include "search/index.h"
 #include "segments/grid.h"
@@ -120,6 +121,7 @@ struct Run {
   int feature_dim = 0;
   std::optional<int> local_count;  // regions.count = auto resolved
   int64_t db_segments_before_filter = 0;
+  std::string precomputed_method;
   std::optional<Vocabulary> vocab;
   std::string identity;
   fs::path key_dir, pca_dir;
@@ -174,6 +176,14 @@ void Preflight(Run& r, const DatasetContext& ctx) {
     ThrowConfig("regions.source: object needs a dataset of object queries (adapter 'ooi'); dataset '{}' has {} objects "
                 "for {} queries",
                 ds.name, ds.objects.size(), ds.q_images.size());
+  if (r.cfg.regions.source == RegionSourceKind::kPrecomputed) {
+    // Baselines from precomputed global descriptors (SPEC 1.5) read neither masks nor features.
+    if (ds.gt.num_queries() != ds.q_images.size())
+      ThrowInput("dataset '{}': the ground truth has {} queries but there are {} query images", ds.name,
+                 ds.gt.num_queries(), ds.q_images.size());
+    r.times["open"] = Seconds(t0);
+    return;
+  }
   if (r.cfg.DescribeFor(false).regions.ReadsMasks()) r.db_masks.emplace(r.files.db_masks);
   if (r.cfg.DescribeFor(true).regions.ReadsMasks()) r.q_masks.emplace(r.files.q_masks);
   r.db_features.emplace(r.files.db_features, r.files.features_dataset);
@@ -461,7 +471,26 @@ void PcaStage(Run& r) {
 
 // ---------------- stage 4: describe both splits ----------------
 
+// regions.source: precomputed: one L2-normalised global descriptor per image from the vprbench-global/1 file,
+// matched to the dataset's image order by name (io/global_descriptors.h).
+void PrecomputedStage(Run& r) {
+  const auto t0 = Clock::now();
+  const GlobalDescriptorFile f = ReadGlobalDescriptorFile(r.inputs.descriptors);
+  const GlobalDescriptors db = MatchToImageOrder(f.db, r.ds.db_images, r.inputs.descriptors, "db");
+  const GlobalDescriptors q = MatchToImageOrder(f.q, r.ds.q_images, r.inputs.descriptors, "q");
+  for (const auto& [g, out] : {std::pair{&db, &r.out.db}, std::pair{&q, &r.out.q}}) {
+    std::vector<float> rows = g->data;
+    NormalizeRowsF(rows.data(), g->count(), g->dim);
+    out->dim = g->dim;
+    for (int64_t i = 0; i < g->count(); ++i) out->Append(rows.data() + i * g->dim, 1);
+  }
+  r.db_segments_before_filter = r.out.db.segments();
+  r.precomputed_method = f.method;
+  r.times["db_descriptors"] = Seconds(t0);
+}
+
 void DescribeStage(Run& r) {
+  if (r.cfg.regions.source == RegionSourceKind::kPrecomputed) return PrecomputedStage(r);
   const PcaModel* pca = r.pca ? &*r.pca : nullptr;
   const Vocabulary* vocab = r.vocab ? &*r.vocab : nullptr;
   const ImageDescriber db(DescribeOptionsOf(r, false), *r.grid, vocab, pca, r.feature_dim);
@@ -633,6 +662,8 @@ void ResultStage(Run& r) {
   else
     j["vocabulary"] = nullptr;
   j["pca"] = r.pca_info;
+  if (cfg.regions.source == RegionSourceKind::kPrecomputed)
+    j["precomputed"] = {{"path", r.inputs.descriptors.string()}, {"method", r.precomputed_method}};
   Json recall = Json::object();
   for (size_t i = 0; i < out.recall.ks.size(); ++i) recall[std::to_string(out.recall.ks[i])] = out.recall.recall[i];
   j["recall"] = recall;

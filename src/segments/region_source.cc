@@ -133,7 +133,8 @@ class LocalSource : public RegionSource {
 
 }  // namespace
 
-bool RegionSourceAvailable(RegionSourceKind kind) { return kind != RegionSourceKind::kPrecomputed; }
+// precomputed is not a region source: the pipeline reads its descriptors directly (experiment/pipeline.cc).
+bool RegionSourceAvailable(RegionSourceKind) { return true; }
 
 std::unique_ptr<RegionSource> MakeRegionSource(const RegionOptions& o, const GridMapping& grid,
                                                std::optional<int> count) {

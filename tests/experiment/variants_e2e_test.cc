@@ -11,6 +11,7 @@
 #include "datasets/dataset.h"
 #include "experiment/pipeline.h"
 #include "synth/synth.h"
+#include "synth/variants.h"
 #include "test_support.h"
 
 namespace vpr {
@@ -24,6 +25,7 @@ class Variants : public ::testing::Test {
     synth::SynthOptions o = synth::SynthOptions::Preset("tiny");
     o.threads = 2;
     synth::WriteSynthDataset(o, *root_);
+    synth::WriteSynthVariantFiles(synth::BuildWorld(o), *root_);  // OOI annotations, global descriptors
   }
   static void TearDownTestSuite() {
     fs::remove_all(*root_);
@@ -183,6 +185,25 @@ TEST_F(Variants, ObjectQueriesExpressTable4) {
   EXPECT_EQ(Run(s2g, ds).db.segments(), static_cast<int64_t>(ds.db_images.size()));
   // Without objects the source is refused before any work.
   EXPECT_THROW_WITH(Run(segvlad, Load()), "regions.source: object", "ooi");
+}
+
+TEST_F(Variants, PrecomputedGlobalDescriptorsAndTheOoiDataset) {
+  const Dataset ds = Load();
+  PipelineConfig c = Base(RegionSourceKind::kPrecomputed);
+  c.regions.descriptors = "global_descriptors.h5";  // relative to the dataset root
+  const RunOutput out = Run(c, ds);
+  ExpectSane(out, c);
+  EXPECT_EQ(out.db.segments(), static_cast<int64_t>(ds.db_images.size()));
+  EXPECT_EQ(out.result["precomputed"]["method"], "synth-gap");
+  EXPECT_FALSE(c.pca.enabled);
+  // The synthetic OOI descriptor (adapter ooi) runs with regions.source: object.
+  DatasetContext ctx;
+  ctx.data_root = *root_;
+  const Dataset ooi = LoadDatasetFile(*root_ / "dataset_ooi.yaml", ctx);
+  PipelineConfig o = Base();
+  o.regions.source = RegionSourceKind::kObject;
+  const RunOutput r = Run(o, ooi);
+  EXPECT_EQ(r.q.segments(), static_cast<int64_t>(ooi.q_images.size()));
 }
 
 TEST_F(Variants, JunkCountedAsMissNeverRaisesRecall) {

@@ -35,6 +35,8 @@ std::string ToText(const T& v) {
     std::vector<std::string> parts;
     for (int k : v) parts.push_back(std::to_string(k));
     return Join(parts, ",");
+  } else if constexpr (std::is_same_v<T, std::vector<std::string>>) {
+    return Join(v, ",");
   } else if constexpr (IsOptional<T>::value) {
     return v ? ToText(*v) : "auto";
   } else {
@@ -56,6 +58,8 @@ T FromText(const std::string& s, const std::string& key) {
     std::vector<int> out;
     for (const std::string& k : Split(s, ',')) out.push_back(static_cast<int>(ParseInt(k, key)));
     return out;
+  } else if constexpr (std::is_same_v<T, std::vector<std::string>>) {
+    return s.empty() ? std::vector<std::string>() : Split(s, ',');
   } else if constexpr (IsOptional<T>::value) {
     if (s == "auto") return std::nullopt;
     return FromText<typename T::value_type>(s, key);
@@ -219,7 +223,7 @@ std::vector<ConfigField> BuildFields() {
   // Descriptor groups (the artefact key) ...
   f.push_back(Field("backbone", "", "which caches of the dataset to read (dinov2_vitb14_nv = fine-tuned, _dinoNV_ files)",
                     VPR_REF(backbone)));
-  f.push_back(Field("vocabulary", "vocab", "domain, map (the dataset descriptor's vocabulary names) or a path to a c_centers.pt",
+  f.push_back(Field("vocabulary", "vocab", "domain, map (the dataset descriptor's vocabulary names), a path to a c_centers.pt, or build-map / build-domain (cosine k-means, SPEC 1.3)",
                     VPR_REF(vocabulary),
                     Spec().Applies([](const PipelineConfig& c) {
                        return c.aggregation.UsesVocabulary() && !Is(c, RegionSourceKind::kPrecomputed);
@@ -269,6 +273,21 @@ std::vector<ConfigField> BuildFields() {
                     "gem over signed features: signed (sign(x)|x|^p, p = 1 is the average) or clamp (max(x, 1e-6)^p)",
                     VPR_REF(aggregation.gem_negatives), Spec().Applies([](const PipelineConfig& c) {
                       return !Is(c, RegionSourceKind::kPrecomputed) && c.aggregation.method == Aggregation::kGem;
+                    })));
+  auto builds = [](const PipelineConfig& c) {
+    return c.aggregation.UsesVocabulary() && !Is(c, RegionSourceKind::kPrecomputed) && c.BuildsVocabulary();
+  };
+  f.push_back(Field("vocabulary_options.clusters", "vocab", "build-*: clusters C", VPR_REF(vocabulary_options.clusters),
+                    Spec().Prefix("c").Applies(builds)));
+  f.push_back(Field("vocabulary_options.iterations", "vocab", "build-*: k-means iterations",
+                    VPR_REF(vocabulary_options.iterations), Spec().Prefix("i").Applies(builds)));
+  f.push_back(Field("vocabulary_options.max_samples", "vocab", "build-*: seeded sample of at most this many rows (0 = all)",
+                    VPR_REF(vocabulary_options.max_samples), Spec().Prefix("m").Applies(builds)));
+  f.push_back(Field("vocabulary_options.seed", "vocab", "build-*: seed of the image sample, row sample and initial centres",
+                    VPR_REF(vocabulary_options.seed), Spec().Prefix("s").Applies(builds)));
+  f.push_back(Field("vocabulary_options.domain", "vocab", "build-domain: dataset names (NAME@N: every N-th database image)",
+                    VPR_REF(vocabulary_options.domain), Spec().Prefix("d").Applies([builds](const PipelineConfig& c) {
+                      return builds(c) && c.vocabulary == "build-domain";
                     })));
   f.push_back(Field("iou_filter.psi", "iou", "paper 5.5: drop a database SuperSegment whose IoU with a larger kept one exceeds psi; 1 = off",
                     VPR_REF(iou_filter.psi)));
@@ -375,7 +394,15 @@ void PipelineConfig::Check() const {
   if (backbone.empty()) ThrowConfig("backbone: must not be empty");
   CheckText("backbone", backbone, false);
   if (vocabulary.empty()) ThrowConfig("vocabulary: must not be empty (domain, map, or a path)");
-  CheckText("vocabulary", vocabulary, true);
+  CheckText("vocabulary", vocabulary, false);
+  for (const std::string& d : vocabulary_options.domain) CheckText("vocabulary_options.domain", d, false);
+  if (vocabulary == "build-domain" && vocabulary_options.domain.empty())
+    ThrowConfig("vocabulary_options.domain: build-domain needs at least one dataset");
+  if (vocabulary_options.clusters < 1) ThrowConfig("vocabulary_options.clusters: {} must be >= 1", vocabulary_options.clusters);
+  if (vocabulary_options.iterations < 1)
+    ThrowConfig("vocabulary_options.iterations: {} must be >= 1", vocabulary_options.iterations);
+  if (vocabulary_options.max_samples < 0)
+    ThrowConfig("vocabulary_options.max_samples: {} must be >= 0", vocabulary_options.max_samples);
   CheckText("pca.model", pca.model, false);
   CheckText("regions.descriptors", regions.descriptors, false);
   if (pca.model == "fit") ThrowConfig("pca.model: 'fit' is reserved (leave the key out to fit a PCA)");
@@ -506,7 +533,7 @@ PipelineConfig PipelineConfig::FromCanonicalString(const std::string& s) {
       if (f.absent(c, t < tokens.size() ? &tokens[t] : nullptr)) continue;  // a flag in its token-less state
       if (t >= tokens.size()) ThrowConfig("config string '{}': group '{}' lacks a value for {}", s, g, f.key);
       // index.spec and vocabulary may contain ':': they take every token the group's later fields leave over.
-      if (f.key == "index.spec" || f.key == "vocabulary") {
+      if (f.key == "index.spec") {
         size_t later = 0;
         for (size_t fj = fi + 1; fj < fields.size(); ++fj) later += fields[fj]->applies(c) ? 1 : 0;
         if (tokens.size() < t + 1 + later) ThrowConfig("config string '{}': group '{}' has too few values", s, g);

@@ -75,9 +75,21 @@ struct EvalConfig {
   bool operator==(const EvalConfig&) const = default;
 };
 
+// vocabulary: build-map / build-domain (SPEC 1.3; aggregate/vocab_build.h).
+struct VocabularyBuildConfig {
+  int clusters = 32;
+  int iterations = 100;
+  int64_t max_samples = 0;          // 0: every collected row
+  uint64_t seed = 42;
+  std::vector<std::string> domain;  // build-domain: dataset names, NAME@N = every N-th database image
+  bool operator==(const VocabularyBuildConfig&) const = default;
+};
+
 struct PipelineConfig {
   std::string backbone = "dinov2_vitg14";  // which caches of the dataset (dinov2_vitg14 | dinov2_vitb14_nv | ...)
-  std::string vocabulary = "domain";       // domain | map | a path to a c_centers.pt
+  // domain | map (the dataset descriptor's files) | a path to a c_centers.pt | build-map | build-domain
+  std::string vocabulary = "domain";
+  VocabularyBuildConfig vocabulary_options;
   RegionOptions regions;
   AggregationOptions aggregation;
   IouFilterConfig iou_filter;
@@ -90,6 +102,7 @@ struct PipelineConfig {
   // The defaults for a region source: every field at its default given `source` (order 0 and no PCA for
   // global, ...: the dependent defaults of ConfigFields()).
   static PipelineConfig Defaults(RegionSourceKind source);
+  bool BuildsVocabulary() const { return vocabulary == "build-map" || vocabulary == "build-domain"; }
 
   void Check() const;
   // e.g. "dinov2_vitg14|regions=sam|order=3|small=code|agg=vlad-hard|vocab=domain|iou=1|

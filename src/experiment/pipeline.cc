@@ -9,6 +9,7 @@
 #include <set>
 
 #include "aggregate/pca.h"
+#include "aggregate/vocab_build.h"
 #include "aggregate/vocabulary.h"
 #include "describe/describer.h"
 #include "eval/revisitop.h"
@@ -54,6 +55,13 @@ std::string FileStamp(const fs::path& p) {
 // The files a configuration reads besides the caches: the vocabulary, the PCA model, precomputed descriptors.
 struct InputFiles {
   fs::path vocabulary, pca_model, descriptors;
+  std::vector<VocabularySource> vocab_sources;  // vocabulary: build-map / build-domain
+  std::string VocabSourcesKey() const {
+    std::string k;
+    for (const auto& v : vocab_sources)
+      k += fmt::format("{}:{}:{}:{};", FileStamp(v.features), HexKey(Join(v.images, "\n")), v.image_step, v.map_rule);
+    return k;
+  }
 };
 
 // What the artefacts depend on besides the configuration: the image lists, the cache files and InputFiles.
@@ -62,7 +70,8 @@ std::string DatasetIdentity(const Dataset& ds, const CacheFiles& files, const In
                      HexKey(Join(ds.db_images, "\n")), HexKey(Join(ds.q_images, "\n")), ds.image_width,
                      ds.image_height, ds.sam_width, ds.sam_height, FileStamp(files.db_masks), FileStamp(files.q_masks),
                      FileStamp(files.db_features), FileStamp(files.q_features), FileStamp(in.vocabulary),
-                     FileStamp(in.pca_model), in.descriptors.empty() ? std::string() : fmt::format("|{}", FileStamp(in.descriptors)));
+                     FileStamp(in.pca_model), in.descriptors.empty() ? std::string() : fmt::format("|{}", FileStamp(in.descriptors)))
+         + (in.vocab_sources.empty() ? std::string() : "|vocab-sources:" + in.VocabSourcesKey());
 }
 
 std::string GroundTruthKey(const Dataset& ds) {
@@ -82,7 +91,29 @@ std::string RunIdOf(const std::string& dataset_identity, const Dataset& ds, cons
 
 InputFiles ResolveInputs(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx) {
   InputFiles in;
-  if (cfg.aggregation.UsesVocabulary() && cfg.regions.source != RegionSourceKind::kPrecomputed) {
+  if (cfg.aggregation.UsesVocabulary() && cfg.regions.source != RegionSourceKind::kPrecomputed && cfg.BuildsVocabulary()) {
+    // SPEC 1.3: a map vocabulary from this dataset's database features with the code's sampling rule; a domain
+    // vocabulary from the database features of the listed datasets (NAME@N: every N-th image).
+    if (cfg.vocabulary == "build-map") {
+      VocabularySource src;
+      src.features = ds.Caches(cfg.backbone).db_features;
+      src.images = ds.db_images;
+      src.map_rule = true;
+      in.vocab_sources.push_back(std::move(src));
+    } else {
+      for (const std::string& entry : cfg.vocabulary_options.domain) {
+        const size_t at = entry.find('@');
+        const std::string name = entry.substr(0, at);
+        const Dataset other = name == ds.name ? ds : LoadDataset(YAML::Node(name), ctx);
+        VocabularySource src;
+        src.features = other.Caches(cfg.backbone).db_features;
+        src.images = other.db_images;
+        if (at != std::string::npos)
+          src.image_step = static_cast<int>(ParseInt(entry.substr(at + 1), "vocabulary_options.domain step"));
+        in.vocab_sources.push_back(std::move(src));
+      }
+    }
+  } else if (cfg.aggregation.UsesVocabulary() && cfg.regions.source != RegionSourceKind::kPrecomputed) {
     const std::string& v = cfg.vocabulary;
     if (v != "domain" && v != "map" && fs::path(v).is_relative() &&
         (v.find('/') != std::string::npos || EndsWith(v, ".pt")))
@@ -123,6 +154,8 @@ struct Run {
   int64_t db_segments_before_filter = 0;
   std::string precomputed_method;
   std::optional<Vocabulary> vocab;
+  fs::path built_vocabulary;
+  Json vocab_info = nullptr;
   std::string identity;
   fs::path key_dir, pca_dir;
   std::optional<PcaModel> pca;
@@ -222,13 +255,49 @@ void Preflight(Run& r, const DatasetContext& ctx) {
 
 // ---------------- stage 2: vocabulary (SPEC 1.3) ----------------
 
+// vocabulary: build-map / build-domain: cosine k-means (aggregate/vocab_build.h), written as c_centers.pt
+// under the work folder (keyed by the options and the sources) and read back from there by later runs.
+void BuildVocabularyStage(Run& r) {
+  const VocabularyBuildConfig& vo = r.cfg.vocabulary_options;
+  VocabularyBuildOptions o;
+  o.clusters = vo.clusters;
+  o.iterations = vo.iterations;
+  o.max_samples = vo.max_samples;
+  o.seed = vo.seed;
+  o.threads = r.threads;
+  const std::string key = HexKey(fmt::format("{}|{}|{}|{}|{}|{}|{}", kArtefactVersion, r.cfg.vocabulary, vo.clusters,
+                                             vo.iterations, vo.max_samples, vo.seed, r.inputs.VocabSourcesKey()));
+  const fs::path file = r.opt.work_dir.empty() ? fs::path() : r.opt.work_dir / r.ds.name / ("vocab-" + key) / "c_centers.pt";
+  const auto t0 = Clock::now();
+  if (!file.empty() && fs::exists(file) && !r.opt.fresh) {
+    r.vocab = Vocabulary::Load(file);
+    LogInfo("reusing the vocabulary built earlier ({})", file.string());
+  } else {
+    KMeansResult fit;
+    r.vocab = BuildVocabulary(r.inputs.vocab_sources, o, &fit);
+    if (!file.empty()) {
+      EnsureDir(file.parent_path());
+      SaveVocabulary(*r.vocab, file);
+      r.vocab = Vocabulary::Load(file);  // what later runs will read
+    }
+    r.vocab_info = {{"built", r.cfg.vocabulary}, {"iterations", fit.iterations}};
+  }
+  r.built_vocabulary = file;
+  r.times["vocabulary_build"] = Seconds(t0);
+}
+
 void LoadVocabularyStage(Run& r) {
-  if (r.inputs.vocabulary.empty()) return;  // pooling aggregations and precomputed descriptors need none
-  r.vocab = Vocabulary::Load(r.inputs.vocabulary);
+  if (!r.inputs.vocab_sources.empty()) {
+    BuildVocabularyStage(r);
+  } else if (!r.inputs.vocabulary.empty()) {
+    r.vocab = Vocabulary::Load(r.inputs.vocabulary);
+  } else {
+    return;  // pooling aggregations and precomputed descriptors need none
+  }
   if (r.vocab->dim != r.feature_dim)
     ThrowInput("dataset '{}': features in '{}' have D={} (image '{}'), but the vocabulary '{}' has D={}", r.ds.name,
-               r.db_features->path().string(), r.feature_dim, r.ds.db_images.front(), r.inputs.vocabulary.string(),
-               r.vocab->dim);
+               r.db_features->path().string(), r.feature_dim, r.ds.db_images.front(),
+               r.vocab->source.string(), r.vocab->dim);
 }
 
 // The artefact folders: descriptors keyed by the dataset identity and the descriptor key, the fitted PCA by
@@ -477,7 +546,21 @@ void PrecomputedStage(Run& r) {
   const auto t0 = Clock::now();
   const GlobalDescriptorFile f = ReadGlobalDescriptorFile(r.inputs.descriptors);
   const GlobalDescriptors db = MatchToImageOrder(f.db, r.ds.db_images, r.inputs.descriptors, "db");
-  const GlobalDescriptors q = MatchToImageOrder(f.q, r.ds.q_images, r.inputs.descriptors, "q");
+  GlobalDescriptors fq = f.q;
+  if (!r.ds.objects.empty()) {
+    // Object-of-interest datasets query a subset of the query images (one entry per object): the file's other
+    // query rows are not errors here.
+    const std::set<std::string> used(r.ds.q_images.begin(), r.ds.q_images.end());
+    GlobalDescriptors sub;
+    sub.dim = fq.dim;
+    for (int64_t i = 0; i < fq.count(); ++i)
+      if (used.count(fq.names[i])) {
+        sub.names.push_back(fq.names[i]);
+        sub.data.insert(sub.data.end(), fq.row(i), fq.row(i) + fq.dim);
+      }
+    fq = std::move(sub);
+  }
+  const GlobalDescriptors q = MatchToImageOrder(fq, r.ds.q_images, r.inputs.descriptors, "q");
   for (const auto& [g, out] : {std::pair{&db, &r.out.db}, std::pair{&q, &r.out.q}}) {
     std::vector<float> rows = g->data;
     NormalizeRowsF(rows.data(), g->count(), g->dim);
@@ -657,8 +740,18 @@ void ResultStage(Run& r) {
   j["options"] = cfg.ToJson();
   j["seeds"] = {{"pca", cfg.pca.fit.seed}};
   if (cfg.regions.source == RegionSourceKind::kLocal) j["seeds"]["regions"] = cfg.regions.seed;
-  if (r.vocab)
-    j["vocabulary"] = {{"path", r.inputs.vocabulary.string()}, {"clusters", r.vocab->num_clusters}, {"dim", r.vocab->dim}};
+  if (r.vocab) {
+    j["vocabulary"] = {{"path", r.inputs.vocab_sources.empty() ? r.inputs.vocabulary.string() : r.built_vocabulary.string()},
+                       {"clusters", r.vocab->num_clusters}, {"dim", r.vocab->dim}};
+    if (!r.inputs.vocab_sources.empty()) {
+      j["vocabulary"]["sources"] = Json::array();
+      for (const auto& v : r.inputs.vocab_sources)
+        j["vocabulary"]["sources"].push_back({{"features", v.features.string()}, {"images", v.images.size()},
+                                              {"every", v.image_step}, {"map_rule", v.map_rule}});
+      if (!r.vocab_info.is_null()) j["vocabulary"]["build"] = r.vocab_info;
+      j["seeds"]["vocabulary"] = r.cfg.vocabulary_options.seed;
+    }
+  }
   else
     j["vocabulary"] = nullptr;
   j["pca"] = r.pca_info;

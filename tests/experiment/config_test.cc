@@ -27,7 +27,7 @@ TEST(PipelineConfig, DefaultsAreTheReleasedCode) {
 
 // Configurations touching every field (and the variants' dependent fields).
 std::vector<PipelineConfig> Cases() {
-  std::vector<PipelineConfig> cases(11);
+  std::vector<PipelineConfig> cases(13);
   cases[1].regions.order = 0;
   cases[1].pca.enabled = false;
   cases[1].ranking.method = RankMethod::kMaxSeg;
@@ -74,6 +74,14 @@ std::vector<PipelineConfig> Cases() {
   cases[10].aggregation.method = Aggregation::kSapMask;
   cases[10].regions.count = std::nullopt;
   cases[10].aggregation.method = Aggregation::kSap;
+  cases[11].vocabulary = "build-domain";
+  cases[11].vocabulary_options.domain = {"baidu", "pitts30k@4"};
+  cases[11].vocabulary_options.clusters = 16;
+  cases[11].vocabulary_options.iterations = 20;
+  cases[11].vocabulary_options.max_samples = 5000;
+  cases[11].vocabulary_options.seed = 3;
+  cases[12] = PipelineConfig::Defaults(RegionSourceKind::kPrecomputed);
+  cases[12].regions.descriptors = "salad.h5";
   return cases;
 }
 

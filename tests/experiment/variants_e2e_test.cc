@@ -206,6 +206,32 @@ TEST_F(Variants, PrecomputedGlobalDescriptorsAndTheOoiDataset) {
   EXPECT_EQ(r.q.segments(), static_cast<int64_t>(ooi.q_images.size()));
 }
 
+TEST_F(Variants, MapVocabularyIsBuiltOnceAndReused) {
+  const Dataset ds = Load();
+  PipelineConfig c = Base();
+  c.regions.order = 1;
+  c.pca.enabled = false;
+  c.vocabulary = "build-map";
+  c.vocabulary_options.clusters = 8;
+  c.vocabulary_options.iterations = 5;
+  const fs::path work = test::TempDir();
+  DatasetContext ctx;
+  ctx.data_root = *root_;
+  RunOptions o;
+  o.threads = 2;
+  o.work_dir = work;
+  const RunOutput a = RunPipeline(ds, c, ctx, o);
+  ExpectSane(a, c);
+  EXPECT_EQ(a.db.dim, 8 * 64);
+  const fs::path file = a.result["vocabulary"]["path"].get<std::string>();
+  EXPECT_TRUE(fs::exists(file));
+  EXPECT_TRUE(a.result["vocabulary"]["sources"][0]["map_rule"].get<bool>());
+  const RunOutput b = RunPipeline(ds, c, ctx, o);  // reads the c_centers.pt back
+  EXPECT_FALSE(b.result["vocabulary"].contains("build"));
+  EXPECT_EQ(a.db.data, b.db.data);
+  fs::remove_all(work);
+}
+
 TEST_F(Variants, JunkCountedAsMissNeverRaisesRecall) {
   Dataset ds = Load();
   // Three non-positive database images of each query are junk.

@@ -6,10 +6,12 @@ CMAKE_ARGS ?=
 VPRBENCH    = $(BUILD)/harness/vprbench
 DEMO_OUT   ?= demo-out
 
-# Debian 12 packages the build, the tests and the demo need (BUILD-NOTES.md).
+# Debian 12 packages the build, the tests and the demo need (BUILD-NOTES.md); slurm-wlm and munge: the Slurm
+# tests start a single-node Slurm (tests/slurm/local_slurm.sh).
 DEB_PACKAGES = build-essential cmake pkg-config libeigen3-dev libhdf5-dev hdf5-tools libyaml-cpp-dev \
   googletest libgtest-dev libopenblas-dev libmatio-dev libcli11-dev nlohmann-json3-dev libfmt-dev \
-  libfaiss-dev libflann-dev libqhull-dev zlib1g-dev gnuplot-nox
+  libfaiss-dev libflann-dev libqhull-dev zlib1g-dev gnuplot-nox \
+  slurm-wlm munge
 
 .PHONY: all deps configure build harness test demo bench sanitize clean
 

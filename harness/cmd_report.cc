@@ -7,6 +7,9 @@
 #include <optional>
 
 #include "commands.h"
+#include "experiment/experiment.h"
+#include "experiment_flags.h"
+#include "report/experiment_report.h"
 #include "report/paper.h"
 #include "report/plot.h"
 #include "report/results.h"
@@ -34,6 +37,20 @@ report::ReferenceStyle ParseStyle(const std::string& s) {
   if (s == "columns") return report::ReferenceStyle::kColumns;
   if (s == "none") return report::ReferenceStyle::kNone;
   ThrowConfig("report --ref-style '{}' is not one of inline, columns, none", s);
+}
+
+// `vprbench report EXP.yaml`: the experiment's results laid out like the paper (docs/experiments.md).
+int RunExperimentReport(const ReportFlags& f, const ExperimentRunOptions& eo) {
+  const ExperimentPlan plan = PlanExperiment(f.inputs[0], eo);
+  const auto results = report::ReadPlanResults(plan);
+  const fs::path dir = f.out.empty() ? plan.out_dir / "report" : fs::path(f.out);
+  const auto files = report::WriteExperimentReport(plan, results, dir, !f.no_gnuplot);
+  for (const auto& w : files.warnings) LogWarn("report: {}", w);
+  if (f.format == "md") fmt::print("{}", files.markdown);
+  else fmt::print("{}", ReadFile(dir / (plan.experiment->name + "." + report::FormatExtension(f.format))));
+  for (const auto& p : files.tables) LogInfo("report: wrote {}", p.string());
+  for (const auto& p : files.plots) LogInfo("report: wrote {}", p.string());
+  return 0;
 }
 
 int RunReport(const ReportFlags& f) {
@@ -122,6 +139,11 @@ Command ReportCommand() {
   return {"report", "Recall@K tables (Markdown, LaTeX, CSV) and storage/time plots from run results; the paper's numbers beside ours",
           [](CLI::App& sub) -> std::function<int()> {
             auto f = std::make_shared<ReportFlags>();
+            auto eo = std::make_shared<ExperimentRunOptions>();
+            sub.add_flag("--stand-in", eo->stand_in, "Experiment reports: the stand-in results (results/stand-in/<experiment>)");
+            sub.add_option("--results", eo->out, "Experiment reports: the results folder (default: results/<experiment>)");
+            sub.add_option("--data-root", eo->data_root, "Experiment reports: data root (to match results to cells)");
+            sub.add_option("--stand-in-dir", eo->stand_in_dir, "Experiment reports: where the stand-in worlds are");
             sub.add_option("inputs", f->inputs, "Result JSON files or folders of them (a folder: every *.json result in it)");
             sub.add_option("--format", f->format, "Table printed to stdout: md, tex or csv")->capture_default_str();
             sub.add_option("--rows", f->rows, "Row key: label, dataset, config, or a dotted path (e.g. options.regions.order)")
@@ -157,7 +179,12 @@ Command ReportCommand() {
                            "Paper setting from: =TEXT or a dotted path (printed <last component>=<value>, e.g. order=3)");
             sub.add_option("--alias", f->aliases, "OURS=PAPER name mapping for methods, datasets and settings (repeatable)");
             sub.add_option("--paper-points", f->paper_points, "Add the --reference table's points of this dataset to the plots");
-            return [f] { return RunReport(*f); };
+            return [f, eo] {
+              if (f->inputs.size() == 1 && (EndsWith(f->inputs[0], ".yaml") || EndsWith(f->inputs[0], ".yml")) &&
+                  IsExperimentFile(f->inputs[0]))
+                return RunExperimentReport(*f, *eo);
+              return RunReport(*f);
+            };
           }};
 }
 

@@ -1,10 +1,13 @@
 // `vprbench run CONFIG.yaml`: one dataset, a base pipeline configuration and optional labelled variants;
-// one JSON result per cell, a Recall@K table at the end. Finished cells are not recomputed.
+// one JSON result per cell, a Recall@K table at the end. Finished cells are not recomputed. An experiment
+// file (docs/experiments.md) runs all its cells (--jobs, --stand-in) and writes its report to <out>/report.
 #include <cstdio>
 #include <map>
 
 #include "commands.h"
 #include "experiment/run_file.h"
+#include "experiment_flags.h"
+#include "report/experiment_report.h"
 #include "util/log.h"
 
 namespace vpr::cli {
@@ -13,7 +16,9 @@ Command RunCommand() {
   return {"run", "Run a pipeline configuration (and its variants) on a dataset; write JSON results, print Recall@K",
           [](CLI::App& sub) -> std::function<int()> {
             auto o = std::make_shared<RunFileOptions>();
-            sub.add_option("config", o->config, "Run configuration YAML (see docs/config.md)")->required();
+            auto e = std::make_shared<ExperimentRunOptions>();
+            auto no_report = std::make_shared<bool>(false);
+            sub.add_option("config", o->config, "Run configuration or experiment YAML (docs/config.md, docs/experiments.md)")->required();
             sub.add_option("--data-root", o->data_root, "Data root (default: $VPRBENCH_DATA, else the config's folder)");
             sub.add_option("--vocab-root", o->vocab_root, "Vocabulary root (default: $VPRBENCH_VOCAB_ROOT or <data root>/cache/vocabulary/dinov2_vitg14/l31_value_c32)");
             sub.add_option("--datasets-dir", o->datasets_dir, "Folder of dataset descriptors (default: the project's datasets/)");
@@ -21,9 +26,29 @@ Command RunCommand() {
             sub.add_option("--work-dir", o->work_dir, "Artefact folder for resuming (default: <out>/work)");
             sub.add_option("--threads", o->threads, "Worker threads (default: $VPRBENCH_THREADS or all cores)");
             sub.add_option("--set", o->overrides, "Override a pipeline key, e.g. --set regions.order=2 (repeatable)");
-            sub.add_option("--only", o->only, "Run only the variants with these labels");
+            sub.add_option("--only", o->only, "Run only the variants (cells) with these labels");
             sub.add_flag("--force", o->force, "Recompute cells whose result already exists");
-            return [o] {
+            sub.add_flag("--stand-in", e->stand_in, "Experiments: run on seeded synthetic stand-in worlds");
+            sub.add_option("--stand-in-dir", e->stand_in_dir, "Experiments: where stand-in worlds are kept");
+            sub.add_option("--jobs", e->jobs, "Experiments: cell groups run side by side (the thread budget is shared)");
+            sub.add_flag("--no-report", *no_report, "Experiments: do not write the report");
+            return [o, e, no_report] {
+              if (IsExperimentFile(o->config)) {
+                e->data_root = o->data_root, e->vocab_root = o->vocab_root, e->datasets_dir = o->datasets_dir;
+                e->out = o->out, e->work_dir = o->work_dir, e->threads = o->threads, e->overrides = o->overrides;
+                e->only = o->only, e->force = o->force;
+                const ExperimentPlan plan = PlanExperiment(o->config, *e);
+                const ExperimentRunSummary s = RunExperiment(plan, *e);
+                LogInfo("experiment {}: {} cells computed, {} reused", plan.experiment->name, s.computed, s.reused);
+                if (*no_report) return 0;
+                const auto files = report::WriteExperimentReport(plan, s.results, plan.out_dir / "report");
+                for (const auto& w : files.warnings) LogWarn("report: {}", w);
+                std::fputs(files.markdown.c_str(), stdout);
+                for (const auto& p : files.tables) LogInfo("report: wrote {}", p.string());
+                for (const auto& p : files.plots) LogInfo("report: wrote {}", p.string());
+                return 0;
+              }
+              if (e->stand_in || e->jobs != 1) LogWarn("--stand-in and --jobs apply to experiment files only");
               const RunFileSummary s = RunConfigFile(*o);
               std::fputs(s.table.c_str(), stdout);
               return 0;

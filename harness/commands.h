@@ -25,5 +25,7 @@ Command SynthCommand();
 Command RunCommand();
 Command DatasetsCommand();
 Command ReportCommand();
+Command PlanCommand();
+Command CheckCommand();
 
 }  // namespace vpr::cli

@@ -10,7 +10,7 @@
 namespace vpr::cli {
 
 std::vector<Command> AllCommands() {
-  return {InspectCommand(), SynthCommand(), RunCommand(), DatasetsCommand(), ReportCommand()};
+  return {InspectCommand(), SynthCommand(), PlanCommand(), RunCommand(), DatasetsCommand(), ReportCommand(), CheckCommand()};
 }
 
 }  // namespace vpr::cli

@@ -1,4 +1,4 @@
 vpr_add_library(vpr_experiment
-  SOURCES config.cc describe.cc artifacts.cc pipeline.cc run_file.cc
-  DEPS vpr_util vpr_io vpr_segments vpr_aggregate vpr_search vpr_rank vpr_eval vpr_datasets yaml-cpp nlohmann_json::nlohmann_json)
+  SOURCES config.cc describe.cc artifacts.cc pipeline.cc run_file.cc experiment.cc runner.cc stand_in.cc
+  DEPS vpr_util vpr_io vpr_segments vpr_aggregate vpr_search vpr_rank vpr_eval vpr_datasets vpr_synth yaml-cpp nlohmann_json::nlohmann_json)
 target_compile_definitions(vpr_experiment PRIVATE VPRBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

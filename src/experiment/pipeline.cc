@@ -249,6 +249,15 @@ std::string RunIdentity(const Dataset& ds, const PipelineConfig& cfg, const Data
                 cfg.CanonicalString());
 }
 
+ArtefactDirs CellArtefactDirs(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx,
+                              const fs::path& work_dir) {
+  const CacheFiles& files = ds.Caches(cfg.backbone);
+  const fs::path model = cfg.pca.enabled && !cfg.pca.model.empty() ? ResolveDatasetPath(cfg.pca.model, ds) : fs::path();
+  const std::string identity = DatasetIdentity(ds, files, ResolvedVocabulary(ds, cfg, ctx), model);
+  return {work_dir / ds.name / HexKey(identity + "#" + cfg.DescriptorKey()),
+          work_dir / ds.name / ("pca-" + HexKey(identity + "#" + cfg.PcaKey()))};
+}
+
 RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx, const RunOptions& opt) {
   cfg.Check();
   const auto t_total = Clock::now();

@@ -42,6 +42,15 @@ RunOutput RunPipeline(const Dataset& dataset, const PipelineConfig& config, cons
 // stored result is reused only when its run_id matches.
 std::string RunIdentity(const Dataset& dataset, const PipelineConfig& config, const DatasetContext& ctx);
 
+// Where RunPipeline keeps a cell's artefacts under `work_dir`: the descriptors (and search results) folder,
+// keyed by the data files and the descriptor prefix of the canonical string, and the fitted-PCA folder.
+// Cells with equal folders share those artefacts (the experiment runner schedules them one after another).
+struct ArtefactDirs {
+  fs::path descriptors, pca;
+};
+ArtefactDirs CellArtefactDirs(const Dataset& dataset, const PipelineConfig& config, const DatasetContext& ctx,
+                              const fs::path& work_dir);
+
 // Relative paths in a pipeline configuration (vocabulary file, pca.model) are relative to the dataset root.
 fs::path ResolveDatasetPath(const fs::path& p, const Dataset& dataset);
 

@@ -16,6 +16,7 @@ void CheckProbability(const char* key, double p) {
 }  // namespace
 
 int SynthOptions::NumWithoutPositives() const {
+  if (paired_queries) return 0;
   if (queries_without_positives >= 0) return queries_without_positives;
   return queries >= 5 ? std::max(1, queries / 30) : 0;
 }
@@ -38,6 +39,9 @@ void SynthOptions::Check() const {
   if (db < 1) ThrowConfig("synth option db = {} must be >= 1", db);
   if (queries < 1) ThrowConfig("synth option queries = {} must be >= 1", queries);
   if (db_per_place < 1) ThrowConfig("synth option db_per_place = {} must be >= 1", db_per_place);
+  if (paired_queries && (queries != db || queries_without_positives > 0))
+    ThrowConfig("synth option paired_queries needs queries = db (got {} and {}) and no queries without positives",
+                queries, db);
   if (queries_without_positives < -1 || NumWithoutPositives() >= queries)
     ThrowConfig("synth option queries_without_positives = {} must be -1 (auto) or in [0, queries - 1 = {}]",
                 queries_without_positives, queries - 1);

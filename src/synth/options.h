@@ -25,6 +25,10 @@ struct SynthOptions {
   int db = 40, queries = 30;
   int db_per_place = 5;
   int queries_without_positives = -1;
+  // Paired queries (stand-ins for index-based ground truths, e.g. AmsterTime pairs, 17Places frames): query
+  // q is shifted from database window q (generation order, = `serial`), so queries == db is required and
+  // every query has positives (queries_without_positives must be 0 or -1).
+  bool paired_queries = false;
 
   // SAM-like masks. masks_per_image is a target mean that sets the object density (the outcome is
   // reported in world.json).

@@ -228,6 +228,10 @@ World BuildWorld(const SynthOptions& opts) {
     v.place = q_places[q];
     // Shifted to the right of window k < last, the query overlaps windows k and k + 1 (two positives).
     v.window = static_cast<int>(vr.Index(std::max(1, windows[v.place] - 1)));
+    if (opts.paired_queries) {  // query q looks at database view q (see SynthOptions::paired_queries)
+      v.place = db[q].place;
+      v.window = db[q].window;
+    }
     const double base = v.window * opts.window_stride * W + vr.Uniform(-jitter, jitter);
     v.y0 = vr.Uniform(-7.0, 7.0) * (H / 168.0);
     // Shifted by t*W (30-80 % overlap with the window); t is redrawn while any database image of the place

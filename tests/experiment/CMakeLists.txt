@@ -1,1 +1,1 @@
-vpr_add_test(test_experiment SOURCES config_test.cc pipeline_parity_test.cc layouts_e2e_test.cc robustness_test.cc artifacts_test.cc run_file_test.cc DEPS vpr_experiment vpr_synth vpr_test_fixture vpr_test_layouts)
+vpr_add_test(test_experiment SOURCES config_test.cc pipeline_parity_test.cc layouts_e2e_test.cc robustness_test.cc artifacts_test.cc run_file_test.cc experiment_dsl_test.cc runner_test.cc DEPS vpr_experiment vpr_synth vpr_test_fixture vpr_test_layouts)

@@ -25,7 +25,11 @@ Command SynthCommand();
 Command RunCommand();
 Command DatasetsCommand();
 Command ReportCommand();
+<<<<<<< HEAD
 Command PlanCommand();
 Command CheckCommand();
+=======
+Command VocabCommand();
+>>>>>>> main
 
 }  // namespace vpr::cli

@@ -25,11 +25,8 @@ Command SynthCommand();
 Command RunCommand();
 Command DatasetsCommand();
 Command ReportCommand();
-<<<<<<< HEAD
 Command PlanCommand();
 Command CheckCommand();
-=======
 Command VocabCommand();
->>>>>>> main
 
 }  // namespace vpr::cli

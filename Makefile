@@ -11,7 +11,7 @@ DEB_PACKAGES = build-essential cmake pkg-config libeigen3-dev libhdf5-dev hdf5-t
   googletest libgtest-dev libopenblas-dev libmatio-dev libcli11-dev nlohmann-json3-dev libfmt-dev \
   libfaiss-dev libflann-dev libqhull-dev zlib1g-dev gnuplot-nox
 
-.PHONY: all deps configure build harness test demo bench sanitize clean
+.PHONY: all deps configure build harness test demo tables bench sanitize clean
 
 all: build
 
@@ -41,12 +41,25 @@ harness: configure
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j$(JOBS)
 
-# Synthesise a small dataset in the original SegVLAD layout, run the demo experiment on it, print the
-# Recall@K table and write the plots.
+# The quickstart experiment (experiments/quickstart.yaml) on its Pitts30K stand-in world: results, the
+# Markdown/LaTeX/CSV report and the plots in $(DEMO_OUT)/. A second `make demo` recomputes nothing.
 demo: harness
-	$(VPRBENCH) synth --preset tiny --out $(DEMO_OUT)/data
-	$(VPRBENCH) run experiments/demo.yaml --data-root $(DEMO_OUT)/data --out $(DEMO_OUT)/results
-	$(VPRBENCH) report $(DEMO_OUT)/results --out $(DEMO_OUT)/report --plot both
+	$(VPRBENCH) run experiments/quickstart.yaml --stand-in --out $(DEMO_OUT)/quickstart
+
+# Every paper experiment whose data is under $$VPRBENCH_DATA (or DATA_ROOT=...); the others are listed as
+# skipped with the files they miss.
+DATA_ROOT ?= $(VPRBENCH_DATA)
+tables: harness
+	@ran=""; skipped=""; \
+	for f in experiments/table*.yaml experiments/figure*.yaml; do \
+	  if $(VPRBENCH) -q plan $$f $(if $(DATA_ROOT),--data-root $(DATA_ROOT)) --check-data > $(BUILD)/plan.txt 2>&1; then \
+	    $(VPRBENCH) run $$f $(if $(DATA_ROOT),--data-root $(DATA_ROOT)) || exit 1; ran="$$ran $$f"; \
+	  else \
+	    echo "tables: skipping $$f: data missing:"; sed -n '/^Missing data/,$$p' $(BUILD)/plan.txt | sed 's/^/  /'; \
+	    skipped="$$skipped $$f"; \
+	  fi; \
+	done; \
+	echo "tables: ran:$${ran:- none}"; echo "tables: skipped (data missing):$${skipped:- none}"
 
 # Benchmarks (not tests): ratios measured in one run, see README.md.
 bench: build

@@ -5,6 +5,7 @@
 #include <map>
 
 #include "commands.h"
+#include "experiment/config.h"
 #include "experiment/run_file.h"
 #include "experiment_flags.h"
 #include "report/experiment_report.h"
@@ -18,6 +19,7 @@ Command RunCommand() {
             auto o = std::make_shared<RunFileOptions>();
             auto e = std::make_shared<ExperimentRunOptions>();
             auto no_report = std::make_shared<bool>(false);
+            sub.footer("\n" + ConfigKeysHelp());  // the struct's defaults, from the field table
             sub.add_option("config", o->config, "Run configuration or experiment YAML (docs/config.md, docs/experiments.md)")->required();
             sub.add_option("--data-root", o->data_root, "Data root (default: $VPRBENCH_DATA, else the config's folder)");
             sub.add_option("--vocab-root", o->vocab_root, "Vocabulary root (default: $VPRBENCH_VOCAB_ROOT or <data root>/cache/vocabulary/dinov2_vitg14/l31_value_c32)");

@@ -47,6 +47,7 @@ std::string RunIdentity(const Dataset& dataset, const PipelineConfig& config, co
 // Cells with equal folders share those artefacts (the experiment runner schedules them one after another).
 struct ArtefactDirs {
   fs::path descriptors, pca;
+  fs::path vocabulary, pca_model, precomputed;  // the input files the cell reads besides the caches (or empty)
 };
 ArtefactDirs CellArtefactDirs(const Dataset& dataset, const PipelineConfig& config, const DatasetContext& ctx,
                               const fs::path& work_dir);

@@ -143,14 +143,12 @@ ExperimentPlan PlanExperiment(const fs::path& file, const ExperimentRunOptions& 
       try {
         const CacheFiles& f = ds.Caches(c.config.backbone);
         std::vector<fs::path> need = {f.db_features, f.q_features};
-        if (c.config.regions.source != "global" && c.config.regions.source != "precomputed")
-          need.insert(need.end(), {f.db_masks, f.q_masks});
+        if (c.config.regions.ReadsMasks()) need.insert(need.end(), {f.db_masks, f.q_masks});
+        const ArtefactDirs in = CellArtefactDirs(ds, c.config, plan.ctx, plan.work_dir);
+        for (const fs::path* p : {&in.vocabulary, &in.pca_model, &in.precomputed})
+          if (!p->empty()) need.push_back(*p);
         for (const auto& p : need)
           if (!fs::exists(p)) absent.push_back(p.string());
-        const fs::path vocab = ResolveVocabulary(ds, c.config.vocabulary, c.config.backbone, plan.ctx);
-        if (!fs::exists(vocab)) absent.push_back(vocab.string());
-        if (c.config.pca.enabled && !c.config.pca.model.empty() && !fs::exists(ResolveDatasetPath(c.config.pca.model, ds)))
-          absent.push_back(ResolveDatasetPath(c.config.pca.model, ds).string());
       } catch (const Error& err) {
         absent.push_back(err.what());
       }
@@ -166,7 +164,7 @@ ExperimentPlan PlanExperiment(const fs::path& file, const ExperimentRunOptions& 
         pc.descriptors = HasParts(pc.dirs.descriptors, "db") && HasParts(pc.dirs.descriptors, "q") ? "cached"
                          : HasParts(pc.dirs.descriptors, "db")                                      ? "partial"
                                                                                                     : "none";
-        pc.pca = !c.config.pca.enabled ? "off" : !c.config.pca.model.empty() ? "file"
+        pc.pca = !c.config.pca.enabled ? "off" : !pc.dirs.pca_model.empty() ? "file"
                  : fs::exists(pc.dirs.pca / "pca.pkl")                          ? "cached" : "none";
         std::error_code ec;
         if (!o.force && fs::exists(pc.result_file, ec)) {

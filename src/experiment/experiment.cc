@@ -511,7 +511,7 @@ std::string ShortKey(const std::string& key) {
 }  // namespace
 
 std::vector<ExperimentCell> ExpandExperiment(const Experiment& e, const std::vector<std::string>& overrides,
-                                             const YAML::Node& extra) {
+                                             const YAML::Node& extra, std::vector<UnavailableCell>* unavailable) {
   std::vector<ExperimentCell> cells;
   std::vector<ExperimentMethod> methods = e.methods;
   ExperimentMethod plain;
@@ -580,6 +580,10 @@ std::vector<ExperimentCell> ExpandExperiment(const Experiment& e, const std::vec
     } catch (const ConfigError& err) {
       // Point at the axis whose value the message names, if any.
       const std::string what = err.what();
+      if (unavailable && what.find("not implemented in this build") != std::string::npos) {
+        unavailable->push_back({c.label, ds.name, what});
+        return std::optional<ExperimentCell>();
+      }
       for (const auto& a : e.axes)
         for (const auto& k : a.keys)
           if (what.find(ShortKey(k)) != std::string::npos) line = a.line;
@@ -627,7 +631,8 @@ std::vector<ExperimentCell> ExpandExperiment(const Experiment& e, const std::vec
       Fail(e.file, 0, "cells '{}' and '{}' would both write '{}'; set `label` to a template naming the swept keys, e.g. \"{{method}} {{regions.order}}\"",
            it->second, c.label, c.result.string());
   }
-  if (cells.empty()) Fail(e.file, 0, "the experiment expands to no cell (every cell excluded?)");
+  if (cells.empty() && (!unavailable || unavailable->empty()))
+    Fail(e.file, 0, "the experiment expands to no cell (every cell excluded?)");
   return cells;
 }
 

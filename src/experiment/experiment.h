@@ -122,8 +122,14 @@ bool IsExperimentFile(const fs::path& file);
 // include rules' cells; exclude rules applied. `overrides` ("regions.order=2") are merged last into every
 // cell. Invalid configurations throw ConfigError naming the file, the line and the cell.
 // `extra` (e.g. the stand-in pipeline keys) is merged into every cell before the overrides.
+// With `unavailable`, cells whose configuration this build cannot run yet ("... is not implemented in this
+// build") are listed there (label, reason) instead of failing the expansion.
+struct UnavailableCell {
+  std::string label, dataset, reason;
+};
 std::vector<ExperimentCell> ExpandExperiment(const Experiment& exp, const std::vector<std::string>& overrides = {},
-                                             const YAML::Node& extra = YAML::Node());
+                                             const YAML::Node& extra = YAML::Node(),
+                                             std::vector<UnavailableCell>* unavailable = nullptr);
 
 // The closest candidate by edit distance, or "" when nothing is close; "did you mean 'x'?" helpers.
 std::string ClosestMatch(const std::string& word, const std::vector<std::string>& candidates);

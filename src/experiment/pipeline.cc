@@ -640,7 +640,7 @@ std::string RunIdentity(const Dataset& ds, const PipelineConfig& cfg, const Data
   return RunIdOf(DatasetIdentity(ds, ds.Caches(cfg.backbone), ResolveInputs(ds, cfg, ctx)), ds, cfg);
 }
 
-ArtefactDirs CellArtefactDirs(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx,
+CellArtefacts CellArtefactDirs(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx,
                               const fs::path& work_dir) {
   const InputFiles in = ResolveInputs(ds, cfg, ctx);
   const std::string identity = DatasetIdentity(ds, ds.Caches(cfg.backbone), in);

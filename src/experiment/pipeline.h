@@ -45,11 +45,11 @@ std::string RunIdentity(const Dataset& dataset, const PipelineConfig& config, co
 // Where RunPipeline keeps a cell's artefacts under `work_dir`: the descriptors (and search results) folder,
 // keyed by the data files and the descriptor prefix of the canonical string, and the fitted-PCA folder.
 // Cells with equal folders share those artefacts (the experiment runner schedules them one after another).
-struct ArtefactDirs {
+struct CellArtefacts {
   fs::path descriptors, pca;
   fs::path vocabulary, pca_model, precomputed;  // the input files the cell reads besides the caches (or empty)
 };
-ArtefactDirs CellArtefactDirs(const Dataset& dataset, const PipelineConfig& config, const DatasetContext& ctx,
+CellArtefacts CellArtefactDirs(const Dataset& dataset, const PipelineConfig& config, const DatasetContext& ctx,
                               const fs::path& work_dir);
 
 // Relative paths in a pipeline configuration (vocabulary file, pca.model) are relative to the dataset root.

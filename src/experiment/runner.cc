@@ -74,7 +74,7 @@ ExperimentPlan PlanExperiment(const fs::path& file, const ExperimentRunOptions& 
     extra = YAML::Load("{pca: {components: 32, model: ''}}");
     if (exp->stand_in_pipeline) extra = MergeYaml(extra, exp->stand_in_pipeline);
   }
-  std::vector<ExperimentCell> cells = ExpandExperiment(*exp, o.overrides, extra);
+  std::vector<ExperimentCell> cells = ExpandExperiment(*exp, o.overrides, extra, &plan.unavailable);
   if (!o.only.empty()) {
     std::vector<std::string> labels;
     for (const auto& c : cells) labels.push_back(c.label);
@@ -144,7 +144,7 @@ ExperimentPlan PlanExperiment(const fs::path& file, const ExperimentRunOptions& 
         const CacheFiles& f = ds.Caches(c.config.backbone);
         std::vector<fs::path> need = {f.db_features, f.q_features};
         if (c.config.regions.ReadsMasks()) need.insert(need.end(), {f.db_masks, f.q_masks});
-        const ArtefactDirs in = CellArtefactDirs(ds, c.config, plan.ctx, plan.work_dir);
+        const CellArtefacts in = CellArtefactDirs(ds, c.config, plan.ctx, plan.work_dir);
         for (const fs::path* p : {&in.vocabulary, &in.pca_model, &in.precomputed})
           if (!p->empty()) need.push_back(*p);
         for (const auto& p : need)
@@ -207,8 +207,8 @@ ExperimentPlan PlanExperiment(const fs::path& file, const ExperimentRunOptions& 
 }
 
 std::string ExperimentPlan::Describe() const {
-  std::string out = fmt::format("experiment {} ({}): {} cells, {} to compute, results in {}{}\n\n", experiment->name,
-                                experiment->file.string(), cells.size(), todo(), out_dir.string(),
+  std::string out = fmt::format("experiment {} ({}): {} cells, {} to compute, {} not available in this build, results in {}{}\n\n",
+                                experiment->name, experiment->file.string(), cells.size(), todo(), unavailable.size(), out_dir.string(),
                                 stand_in ? " [STAND-IN worlds]" : "");
   out += "| # | label | dataset | result | descriptors | PCA | group | configuration |\n|---:|---|---|---|---|---|---:|---|\n";
   for (size_t i = 0; i < cells.size(); ++i) {
@@ -216,6 +216,10 @@ std::string ExperimentPlan::Describe() const {
     out += fmt::format("| {} | {} | {} | {} | {} | {} | {} | `{}` |\n", i, c.cell.label, c.cell.dataset->name,
                        c.dataset_key.empty() ? "no data" : c.done ? "done" : "to compute", c.descriptors, c.pca,
                        c.group < 0 ? std::string("-") : std::to_string(c.group), c.cell.canonical);
+  }
+  if (!unavailable.empty()) {
+    out += "\nNot available in this build (left out):\n";
+    for (const auto& u : unavailable) out += fmt::format("- {} [{}]: {}\n", u.label, u.dataset, u.reason);
   }
   if (!experiment->limitations.empty()) {
     out += "\nLimitations:\n";

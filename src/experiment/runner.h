@@ -44,7 +44,7 @@ struct PlannedCell {
   bool done = false;          // its result exists with this run_id: nothing to compute
   std::string descriptors = "-";  // artefact state: cached | partial | none
   std::string pca = "-";          // cached | none | file | off
-  ArtefactDirs dirs;
+  CellArtefacts dirs;
   int group = -1;             // artefact-sharing group (cells of one group run in order)
   int64_t images = 0;         // database + query images
 };
@@ -52,6 +52,7 @@ struct PlannedCell {
 struct ExperimentPlan {
   std::shared_ptr<const Experiment> experiment;
   std::vector<PlannedCell> cells;
+  std::vector<UnavailableCell> unavailable;  // cells this build cannot run yet (not in `cells`)
   fs::path out_dir, work_dir;
   DatasetContext ctx;
   bool stand_in = false;

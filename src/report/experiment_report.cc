@@ -249,6 +249,11 @@ ExperimentReportFiles WriteExperimentReport(const ExperimentPlan& plan, const st
           "they test the pipeline and the report, they are not reproductions of the paper.\n\n";
   if (!plan.paper_file.empty()) md += "Paper reference: `" + fs::relative(plan.paper_file, ProjectSourceDir()).string() + "` (paper number and ours - paper in brackets).\n\n";
   md += ToMarkdown(t, wo);
+  if (!plan.unavailable.empty()) {
+    md += "\nNot available in this build (left out):\n\n";
+    for (const auto& u : plan.unavailable) md += "- " + u.label + " [" + u.dataset + "]: " + u.reason + "\n";
+  }
+  for (const auto& l : e.limitations) md += "\nLimitation: " + l + "\n";
   files.markdown = md;
   EnsureDir(dir);
   for (const char* f : {"md", "tex", "csv"}) {

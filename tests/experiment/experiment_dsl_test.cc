@@ -41,16 +41,19 @@ include:
   // per dataset: A 2x2 + B 1x2 + include = 7
   ASSERT_EQ(cells.size(), 14u);
   EXPECT_EQ(cells[0].label, "A order=0 search_k=100 segments_per_query=10");
-  EXPECT_EQ(cells[0].config.ranking.method, "maxseg");
-  EXPECT_EQ(cells[1].config.index.search_k, 200);
-  EXPECT_EQ(cells[1].config.ranking.segments_per_query, 20);  // zipped: advances with search_k
+  EXPECT_EQ(cells[0].Value("ranking.method"), "maxseg");
+  EXPECT_NE(cells[0].canonical.find("maxseg"), std::string::npos);
+  EXPECT_EQ(cells[1].Value("index.search_k"), "200");
+  EXPECT_EQ(cells[1].Value("ranking.segments_per_query"), "20");  // zipped: advances with search_k
   EXPECT_EQ(cells[2].config.regions.order, 1);
   EXPECT_EQ(cells[4].method, "B");
   EXPECT_EQ(cells[4].config.regions.order, 1);  // B order 0 excluded
   EXPECT_EQ(cells[6].label, "Global");
-  EXPECT_EQ(cells[6].config.regions.source, "global");
-  EXPECT_EQ(cells[0].config.pca.components, 32);
-  EXPECT_EQ(cells[7].config.pca.components, 16);  // the baidu override
+  EXPECT_EQ(cells[6].Value("regions.source"), "global");
+  EXPECT_NE(cells[6].canonical.find("regions=global"), std::string::npos);
+  EXPECT_EQ(cells[0].Value("pca.components"), "32");
+  EXPECT_EQ(cells[7].Value("pca.components"), "16");  // the baidu override
+  EXPECT_NE(cells[0].canonical, cells[7].canonical);
   EXPECT_EQ(cells[7].dataset->name, "baidu");
   EXPECT_EQ(cells[7].result, fs::path("baidu") / "a_order_0_search_k_100_segments_per_query_10.json");
 }

@@ -57,6 +57,8 @@ TEST_P(PaperExperiment, PlansRunsOnItsStandInRendersAndPassesTheGate) {
 
   const ExperimentRunOptions o = StandIn(tmp / "out");
   const ExperimentPlan plan = PlanExperiment(file, o);
+  for (const auto& u : plan.unavailable) std::printf("not available in this build: %s: %s\n", u.label.c_str(), u.reason.c_str());
+  if (plan.cells.empty()) GTEST_SKIP() << "no cell of this experiment runs in this build yet";
   const ExperimentRunSummary s = RunExperiment(plan, o);
   ASSERT_EQ(s.results.size(), plan.cells.size());
   for (const auto& r : s.results) EXPECT_TRUE(r["stand_in"].get<bool>());

@@ -95,7 +95,7 @@ TEST(RegressionGate, FailsOnADeliberatelyWorseConfiguration) {
   const fs::path file = ProjectSourceDir() / "experiments" / "quickstart.yaml";
   const fs::path tmp = test::TempDir();
   ExperimentRunOptions o = StandIn(tmp / "out");
-  o.overrides = {"regions.order=3", "ranking.segments_per_query=1", "index.search_k=1"};
+  o.overrides = {"ranking.segments_per_query=1", "index.search_k=1"};
   o.only = {"SegVLAD o0", "SegVLAD o1"};
   const ExperimentPlan plan = PlanExperiment(file, o);
   const ExperimentRunSummary s = RunExperiment(plan, o);

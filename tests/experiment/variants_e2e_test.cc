@@ -11,6 +11,7 @@
 #include "datasets/dataset.h"
 #include "experiment/pipeline.h"
 #include "synth/synth.h"
+#include "synth/variants.h"
 #include "test_support.h"
 
 namespace vpr {
@@ -24,6 +25,7 @@ class Variants : public ::testing::Test {
     synth::SynthOptions o = synth::SynthOptions::Preset("tiny");
     o.threads = 2;
     synth::WriteSynthDataset(o, *root_);
+    synth::WriteSynthVariantFiles(synth::BuildWorld(o), *root_);  // OOI annotations, global descriptors
   }
   static void TearDownTestSuite() {
     fs::remove_all(*root_);
@@ -183,6 +185,51 @@ TEST_F(Variants, ObjectQueriesExpressTable4) {
   EXPECT_EQ(Run(s2g, ds).db.segments(), static_cast<int64_t>(ds.db_images.size()));
   // Without objects the source is refused before any work.
   EXPECT_THROW_WITH(Run(segvlad, Load()), "regions.source: object", "ooi");
+}
+
+TEST_F(Variants, PrecomputedGlobalDescriptorsAndTheOoiDataset) {
+  const Dataset ds = Load();
+  PipelineConfig c = Base(RegionSourceKind::kPrecomputed);
+  c.regions.descriptors = "global_descriptors.h5";  // relative to the dataset root
+  const RunOutput out = Run(c, ds);
+  ExpectSane(out, c);
+  EXPECT_EQ(out.db.segments(), static_cast<int64_t>(ds.db_images.size()));
+  EXPECT_EQ(out.result["precomputed"]["method"], "synth-gap");
+  EXPECT_FALSE(c.pca.enabled);
+  // The synthetic OOI descriptor (adapter ooi) runs with regions.source: object.
+  DatasetContext ctx;
+  ctx.data_root = *root_;
+  const Dataset ooi = LoadDatasetFile(*root_ / "dataset_ooi.yaml", ctx);
+  PipelineConfig o = Base();
+  o.regions.source = RegionSourceKind::kObject;
+  const RunOutput r = Run(o, ooi);
+  EXPECT_EQ(r.q.segments(), static_cast<int64_t>(ooi.q_images.size()));
+}
+
+TEST_F(Variants, MapVocabularyIsBuiltOnceAndReused) {
+  const Dataset ds = Load();
+  PipelineConfig c = Base();
+  c.regions.order = 1;
+  c.pca.enabled = false;
+  c.vocabulary = "build-map";
+  c.vocabulary_options.clusters = 8;
+  c.vocabulary_options.iterations = 5;
+  const fs::path work = test::TempDir();
+  DatasetContext ctx;
+  ctx.data_root = *root_;
+  RunOptions o;
+  o.threads = 2;
+  o.work_dir = work;
+  const RunOutput a = RunPipeline(ds, c, ctx, o);
+  ExpectSane(a, c);
+  EXPECT_EQ(a.db.dim, 8 * 64);
+  const fs::path file = a.result["vocabulary"]["path"].get<std::string>();
+  EXPECT_TRUE(fs::exists(file));
+  EXPECT_TRUE(a.result["vocabulary"]["sources"][0]["map_rule"].get<bool>());
+  const RunOutput b = RunPipeline(ds, c, ctx, o);  // reads the c_centers.pt back
+  EXPECT_FALSE(b.result["vocabulary"].contains("build"));
+  EXPECT_EQ(a.db.data, b.db.data);
+  fs::remove_all(work);
 }
 
 TEST_F(Variants, JunkCountedAsMissNeverRaisesRecall) {

@@ -25,6 +25,8 @@ Command SynthCommand();
 Command RunCommand();
 Command DatasetsCommand();
 Command ReportCommand();
+Command PlanCommand();
+Command CheckCommand();
 Command VocabCommand();
 
 }  // namespace vpr::cli

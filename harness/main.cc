@@ -10,7 +10,8 @@
 namespace vpr::cli {
 
 std::vector<Command> AllCommands() {
-  return {InspectCommand(), SynthCommand(), RunCommand(), DatasetsCommand(), ReportCommand(), VocabCommand()};
+  return {InspectCommand(), SynthCommand(), PlanCommand(), RunCommand(), DatasetsCommand(), ReportCommand(),
+          CheckCommand(), VocabCommand()};
 }
 
 }  // namespace vpr::cli

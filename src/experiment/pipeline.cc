@@ -803,6 +803,15 @@ std::string RunIdentity(const Dataset& ds, const PipelineConfig& cfg, const Data
   return RunIdOf(DatasetIdentity(ds, ds.Caches(cfg.backbone), ResolveInputs(ds, cfg, ctx)), ds, cfg);
 }
 
+CellArtefacts CellArtefactDirs(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx,
+                              const fs::path& work_dir) {
+  const InputFiles in = ResolveInputs(ds, cfg, ctx);
+  const std::string identity = DatasetIdentity(ds, ds.Caches(cfg.backbone), in);
+  return {work_dir / ds.name / HexKey(identity + "#" + cfg.DescriptorKey()),
+          work_dir / ds.name / ("pca-" + HexKey(identity + "#" + cfg.PcaKey())), in.vocabulary, in.pca_model,
+          in.descriptors};
+}
+
 RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx, const RunOptions& opt) {
   cfg.Check();
   const auto t_total = Clock::now();

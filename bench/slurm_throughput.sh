@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Throughput of `vprbench submit --slurm` on the local single-node Slurm (tests/slurm/local_slurm.sh, as root):
 # one run file split into N = 1, 2, 4 pieces (--cpus 1 each), from a clean output folder every time.
-# Prints, per N: wall time from submit to the end of the merge job, the pieces' summed time, the time of the
-# merge, and the overhead per piece = (summed piece time - the N = 1 piece's time) / N.
+# Prints, per N: wall time from submit to the end of the merge job, the pieces' summed and longest wall time,
+# their summed CPU time (user + system), the merge's run, and the overhead per piece = (summed piece CPU time -
+# the N = 1 piece's) / N (CPU time: the 2 cores may be shared with other work, which inflates wall times).
 #
 #   bench/slurm_throughput.sh RUN.yaml DATA_ROOT [N...]
 #   bench/slurm_throughput.sh pitts DIR          # synthesise a Pitts30K-shaped world (+ its PCA) into DIR and time it
@@ -52,17 +53,22 @@ export SLURM_CONF=$cluster/slurm.conf
 
 # The jobs run this wrapper: it records when each piece and the merge's run started and ended.
 cat >"$work/timed.sh" <<EOF
-#!/bin/sh
+#!/bin/bash
 t0=\$(date +%s.%N)
 "$bin" "\$@"
 rc=\$?
-echo "\${SLURM_ARRAY_TASK_ID:-merge} \$1 \$t0 \$(date +%s.%N)" >> "\$VPRBENCH_TIMES"
+t1=\$(date +%s.%N)
+# CPU seconds (user + system) of the program: the second line of \`times\` (children).
+times > "\$VPRBENCH_TIMES.\$\$"  # not in a pipe: a subshell would report its own (empty) children
+cpu=\$(sed -n 2p "\$VPRBENCH_TIMES.\$\$" | awk '{split(\$1, u, "m"); split(\$2, s, "m"); printf "%.2f", u[1] * 60 + u[2] + s[1] * 60 + s[2]}')
+rm -f "\$VPRBENCH_TIMES.\$\$"
+echo "\${SLURM_ARRAY_TASK_ID:-merge} \$1 \$t0 \$t1 \$cpu" >> "\$VPRBENCH_TIMES"
 exit \$rc
 EOF
 chmod +x "$work/timed.sh"
 
-printf '| N | wall (submit to merge end) | pieces summed | longest piece | merge job | overhead per piece |\n'
-printf '|---:|---:|---:|---:|---:|---:|\n'
+printf '| N | wall (submit to merge end) | pieces: wall summed | longest piece | CPU summed | merge run | CPU overhead per piece |\n'
+printf '|---:|---:|---:|---:|---:|---:|---:|\n'
 base=""
 for n in "${sizes[@]}"; do
   out=$work/out-$n
@@ -74,11 +80,11 @@ for n in "${sizes[@]}"; do
   while squeue -h -j "$merge" 2>/dev/null | grep -q .; do sleep 0.2; done
   t1=$(now)
   [[ -f "$out/report/table.md" ]] || { echo "N=$n: no report; merge log:" >&2; cat "$out"/slurm/logs/merge-*.out >&2; exit 1; }
-  read -r sum longest merge_s < <(awk '$1 != "merge" && $2 == "run" {d = $4 - $3; s += d; if (d > m) m = d}
+  read -r sum longest cpu merge_s < <(awk '$1 != "merge" && $2 == "run" {d = $4 - $3; s += d; c += $5; if (d > m) m = d}
                                       $1 == "merge" && $2 == "run" {g = $4 - $3}
-                                      END {printf "%.2f %.2f %.2f\n", s, m, g}' "$VPRBENCH_TIMES")
-  [[ -n "$base" ]] || base=$sum
-  overhead=$(awk -v s="$sum" -v b="$base" -v n="$n" 'BEGIN {printf "%.2f", (s - b) / n}')
-  printf '| %d | %.2f s | %s s | %s s | %s s | %s s |\n' "$n" "$(awk -v a="$t0" -v b="$t1" 'BEGIN {print b - a}')" \
-    "$sum" "$longest" "$merge_s" "$overhead"
+                                      END {printf "%.2f %.2f %.2f %.2f\n", s, m, c, g}' "$VPRBENCH_TIMES")
+  [[ -n "$base" ]] || base=$cpu
+  overhead=$(awk -v s="$cpu" -v b="$base" -v n="$n" 'BEGIN {printf "%.2f", (s - b) / n}')
+  printf '| %d | %.2f s | %s s | %s s | %s s | %s s | %s s |\n' "$n" "$(awk -v a="$t0" -v b="$t1" 'BEGIN {print b - a}')" \
+    "$sum" "$longest" "$cpu" "$merge_s" "$overhead"
 done

@@ -36,6 +36,8 @@ Command SubmitCommand() {
             sub.add_option("--threads", o->threads, "Threads per piece (default: the CPUs Slurm gives each task)");
             sub.add_option("--set", o->overrides, "As for run (repeatable)");
             sub.add_option("--only", o->only, "As for run");
+            sub.add_flag("--stand-in", s->stand_in, "Experiments: run on the stand-in worlds (as for run)");
+            sub.add_option("--stand-in-dir", s->stand_in_dir, "Experiments: where the stand-in worlds are kept (as for run)");
             return [o, s, use_slurm, dry_run] {
               if (!*use_slurm) ThrowConfig("submit: say which scheduler: --slurm (the only one so far)");
               const slurm::Submission sub = slurm::Prepare(*o, *s);

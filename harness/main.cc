@@ -10,8 +10,8 @@
 namespace vpr::cli {
 
 std::vector<Command> AllCommands() {
-  return {InspectCommand(), SynthCommand(), RunCommand(), DatasetsCommand(), ReportCommand(), VocabCommand(),
-          SubmitCommand()};
+  return {InspectCommand(), SynthCommand(), PlanCommand(), RunCommand(), DatasetsCommand(), ReportCommand(),
+          CheckCommand(), VocabCommand(), SubmitCommand()};
 }
 
 }  // namespace vpr::cli

@@ -9,13 +9,16 @@
 #include <set>
 
 #include "aggregate/pca.h"
+#include "aggregate/vocab_build.h"
 #include "aggregate/vocabulary.h"
 #include "describe/describer.h"
 #include "eval/revisitop.h"
 #include "io/caches.h"
+#include "io/global_descriptors.h"
 #include "io/sklearn_pca.h"
 #include "search/index.h"
 #include "segments/grid.h"
+#include "segments/local.h"
 #include "util/blas.h"
 #include "util/error.h"
 #include "util/log.h"
@@ -52,6 +55,13 @@ std::string FileStamp(const fs::path& p) {
 // The files a configuration reads besides the caches: the vocabulary, the PCA model, precomputed descriptors.
 struct InputFiles {
   fs::path vocabulary, pca_model, descriptors;
+  std::vector<VocabularySource> vocab_sources;  // vocabulary: build-map / build-domain
+  std::string VocabSourcesKey() const {
+    std::string k;
+    for (const auto& v : vocab_sources)
+      k += fmt::format("{}:{}:{}:{};", FileStamp(v.features), HexKey(Join(v.images, "\n")), v.image_step, v.map_rule);
+    return k;
+  }
 };
 
 // What the artefacts depend on besides the configuration: the image lists, the cache files and InputFiles.
@@ -60,7 +70,8 @@ std::string DatasetIdentity(const Dataset& ds, const CacheFiles& files, const In
                      HexKey(Join(ds.db_images, "\n")), HexKey(Join(ds.q_images, "\n")), ds.image_width,
                      ds.image_height, ds.sam_width, ds.sam_height, FileStamp(files.db_masks), FileStamp(files.q_masks),
                      FileStamp(files.db_features), FileStamp(files.q_features), FileStamp(in.vocabulary),
-                     FileStamp(in.pca_model), in.descriptors.empty() ? std::string() : fmt::format("|{}", FileStamp(in.descriptors)));
+                     FileStamp(in.pca_model), in.descriptors.empty() ? std::string() : fmt::format("|{}", FileStamp(in.descriptors)))
+         + (in.vocab_sources.empty() ? std::string() : "|vocab-sources:" + in.VocabSourcesKey());
 }
 
 std::string GroundTruthKey(const Dataset& ds) {
@@ -80,7 +91,29 @@ std::string RunIdOf(const std::string& dataset_identity, const Dataset& ds, cons
 
 InputFiles ResolveInputs(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx) {
   InputFiles in;
-  if (cfg.aggregation.UsesVocabulary() && cfg.regions.source != RegionSourceKind::kPrecomputed) {
+  if (cfg.aggregation.UsesVocabulary() && cfg.regions.source != RegionSourceKind::kPrecomputed && cfg.BuildsVocabulary()) {
+    // SPEC 1.3: a map vocabulary from this dataset's database features with the code's sampling rule; a domain
+    // vocabulary from the database features of the listed datasets (NAME@N: every N-th image).
+    if (cfg.vocabulary == "build-map") {
+      VocabularySource src;
+      src.features = ds.Caches(cfg.backbone).db_features;
+      src.images = ds.db_images;
+      src.map_rule = true;
+      in.vocab_sources.push_back(std::move(src));
+    } else {
+      for (const std::string& entry : cfg.vocabulary_options.domain) {
+        const size_t at = entry.find('@');
+        const std::string name = entry.substr(0, at);
+        const Dataset other = name == ds.name ? ds : LoadDataset(YAML::Node(name), ctx);
+        VocabularySource src;
+        src.features = other.Caches(cfg.backbone).db_features;
+        src.images = other.db_images;
+        if (at != std::string::npos)
+          src.image_step = static_cast<int>(ParseInt(entry.substr(at + 1), "vocabulary_options.domain step"));
+        in.vocab_sources.push_back(std::move(src));
+      }
+    }
+  } else if (cfg.aggregation.UsesVocabulary() && cfg.regions.source != RegionSourceKind::kPrecomputed) {
     const std::string& v = cfg.vocabulary;
     if (v != "domain" && v != "map" && fs::path(v).is_relative() &&
         (v.find('/') != std::string::npos || EndsWith(v, ".pt")))
@@ -117,7 +150,12 @@ struct Run {
   std::optional<FeatureCache> db_features, q_features;
   std::optional<GridMapping> grid;
   int feature_dim = 0;
+  std::optional<int> local_count;  // regions.count = auto resolved
+  int64_t db_segments_before_filter = 0;
+  std::string precomputed_method;
   std::optional<Vocabulary> vocab;
+  fs::path built_vocabulary;
+  Json vocab_info = nullptr;
   std::string identity;
   fs::path key_dir, pca_dir;
   std::optional<PcaModel> pca;
@@ -171,6 +209,14 @@ void Preflight(Run& r, const DatasetContext& ctx) {
     ThrowConfig("regions.source: object needs a dataset of object queries (adapter 'ooi'); dataset '{}' has {} objects "
                 "for {} queries",
                 ds.name, ds.objects.size(), ds.q_images.size());
+  if (r.cfg.regions.source == RegionSourceKind::kPrecomputed) {
+    // Baselines from precomputed global descriptors (SPEC 1.5) read neither masks nor features.
+    if (ds.gt.num_queries() != ds.q_images.size())
+      ThrowInput("dataset '{}': the ground truth has {} queries but there are {} query images", ds.name,
+                 ds.gt.num_queries(), ds.q_images.size());
+    r.times["open"] = Seconds(t0);
+    return;
+  }
   if (r.cfg.DescribeFor(false).regions.ReadsMasks()) r.db_masks.emplace(r.files.db_masks);
   if (r.cfg.DescribeFor(true).regions.ReadsMasks()) r.q_masks.emplace(r.files.q_masks);
   r.db_features.emplace(r.files.db_features, r.files.features_dataset);
@@ -193,6 +239,14 @@ void Preflight(Run& r, const DatasetContext& ctx) {
                  r.feature_dim, f->path().string(), D);
     r.feature_dim = static_cast<int>(D);
   }
+  if (r.cfg.regions.source == RegionSourceKind::kLocal && !r.cfg.regions.count) {
+    // regions.count = auto: the dataset's mean SAM segments per image (supplementary table 9), both splits.
+    std::vector<int64_t> counts;
+    const MaskCache dbm(r.files.db_masks), qm(r.files.q_masks);
+    for (const auto& n : ds.db_images) counts.push_back(static_cast<int64_t>(dbm.CountMasks(n)));
+    for (const auto& n : ds.q_images) counts.push_back(static_cast<int64_t>(qm.CountMasks(n)));
+    r.local_count = AverageSegmentsPerImage(counts);
+  }
   r.db_in = {"database", &ds.db_images, r.db_masks ? &*r.db_masks : nullptr, &*r.db_features, nullptr, r.feature_dim};
   r.q_in = {"query", &ds.q_images, r.q_masks ? &*r.q_masks : nullptr, &*r.q_features, object ? &ds.objects : nullptr,
             r.feature_dim};
@@ -201,13 +255,49 @@ void Preflight(Run& r, const DatasetContext& ctx) {
 
 // ---------------- stage 2: vocabulary (SPEC 1.3) ----------------
 
+// vocabulary: build-map / build-domain: cosine k-means (aggregate/vocab_build.h), written as c_centers.pt
+// under the work folder (keyed by the options and the sources) and read back from there by later runs.
+void BuildVocabularyStage(Run& r) {
+  const VocabularyBuildConfig& vo = r.cfg.vocabulary_options;
+  VocabularyBuildOptions o;
+  o.clusters = vo.clusters;
+  o.iterations = vo.iterations;
+  o.max_samples = vo.max_samples;
+  o.seed = vo.seed;
+  o.threads = r.threads;
+  const std::string key = HexKey(fmt::format("{}|{}|{}|{}|{}|{}|{}", kArtefactVersion, r.cfg.vocabulary, vo.clusters,
+                                             vo.iterations, vo.max_samples, vo.seed, r.inputs.VocabSourcesKey()));
+  const fs::path file = r.opt.work_dir.empty() ? fs::path() : r.opt.work_dir / r.ds.name / ("vocab-" + key) / "c_centers.pt";
+  const auto t0 = Clock::now();
+  if (!file.empty() && fs::exists(file) && !r.opt.fresh) {
+    r.vocab = Vocabulary::Load(file);
+    LogInfo("reusing the vocabulary built earlier ({})", file.string());
+  } else {
+    KMeansResult fit;
+    r.vocab = BuildVocabulary(r.inputs.vocab_sources, o, &fit);
+    if (!file.empty()) {
+      EnsureDir(file.parent_path());
+      SaveVocabulary(*r.vocab, file);
+      r.vocab = Vocabulary::Load(file);  // what later runs will read
+    }
+    r.vocab_info = {{"built", r.cfg.vocabulary}, {"iterations", fit.iterations}};
+  }
+  r.built_vocabulary = file;
+  r.times["vocabulary_build"] = Seconds(t0);
+}
+
 void LoadVocabularyStage(Run& r) {
-  if (r.inputs.vocabulary.empty()) return;  // pooling aggregations and precomputed descriptors need none
-  r.vocab = Vocabulary::Load(r.inputs.vocabulary);
+  if (!r.inputs.vocab_sources.empty()) {
+    BuildVocabularyStage(r);
+  } else if (!r.inputs.vocabulary.empty()) {
+    r.vocab = Vocabulary::Load(r.inputs.vocabulary);
+  } else {
+    return;  // pooling aggregations and precomputed descriptors need none
+  }
   if (r.vocab->dim != r.feature_dim)
     ThrowInput("dataset '{}': features in '{}' have D={} (image '{}'), but the vocabulary '{}' has D={}", r.ds.name,
-               r.db_features->path().string(), r.feature_dim, r.ds.db_images.front(), r.inputs.vocabulary.string(),
-               r.vocab->dim);
+               r.db_features->path().string(), r.feature_dim, r.ds.db_images.front(),
+               r.vocab->source.string(), r.vocab->dim);
 }
 
 // The artefact folders: descriptors keyed by the dataset identity and the descriptor key, the fitted PCA by
@@ -225,6 +315,12 @@ void ArtefactDirsStage(Run& r) {
 
 // ---------------- describing images (steps 1-7) ----------------
 
+DescribeOptions DescribeOptionsOf(const Run& r, bool query) {
+  DescribeOptions d = r.cfg.DescribeFor(query);
+  d.local_count = r.local_count;
+  return d;
+}
+
 // Reads image i of a split and computes its raw descriptors (steps 1-6); errors get the dataset, split and
 // image index prepended. Sources without masks read only the features.
 ImageDescription DescribeOne(const SplitInput& in, size_t i, const Dataset& ds, const ImageDescriber& d) {
@@ -235,7 +331,11 @@ ImageDescription DescribeOne(const SplitInput& in, size_t i, const Dataset& ds, 
     if (in.masks) masks = in.masks->Read(name, false, ds.sam_height, ds.sam_width);
     RegionInput ri = MasksInput(masks, static_cast<int64_t>(i));
     ri.image = name;
-    if (in.objects) ri.object_mask = &(*in.objects)[i].mask;
+    ri.split = in.split;
+    if (in.objects) {
+      ri.object_mask = &(*in.objects)[i].mask;
+      ri.object_id = (*in.objects)[i].id;
+    }
     if (in.masks && masks.count() == 0 && !ri.object_mask) {
       // SAM found nothing: the image has no segments (a query with none counts as a miss).
       ImageDescription empty;
@@ -323,6 +423,16 @@ SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const Im
   return out;
 }
 
+// Database segments before the IoU filter: masks per image (read from the cache's index, not the masks), or
+// the source's fixed count.
+int64_t DatabaseSegments(const Run& r, const ImageDescriber& d) {
+  const std::optional<int> fixed = d.FixedCount();
+  if (fixed || !r.db_in.masks) return static_cast<int64_t>(fixed.value_or(1)) * static_cast<int64_t>(r.ds.db_images.size());
+  int64_t total = 0;
+  for (const auto& name : r.ds.db_images) total += static_cast<int64_t>(r.db_in.masks->CountMasks(name));
+  return total;
+}
+
 // SPEC 1.4: database descriptors (float32) for the PCA fit: per image a random subset of
 // int(S * min(1, max_samples / total)) segments, stopping after the image that reaches max_samples.
 // Subsets come from a per-image seeded shuffle (independent of the thread count); with ratio 1 all segments
@@ -331,13 +441,14 @@ std::vector<float> SamplePcaTraining(const Run& r, int64_t* n_samples, double* r
   const SplitInput& in = r.db_in;
   const PipelineConfig& cfg = r.cfg;
   const int64_t n = static_cast<int64_t>(in.names->size());
-  int64_t total = 0;
-  for (const auto& name : *in.names) total += in.masks ? in.masks->CountMasks(name) : 1;
+  DescribeOptions unfiltered = DescribeOptionsOf(r, false);
+  unfiltered.iou_psi = 1.0;  // the fit sees the database before the IoU filter (PipelineConfig::PcaKey)
+  const ImageDescriber raw(unfiltered, *r.grid, r.vocab ? &*r.vocab : nullptr, nullptr, r.feature_dim);
+  const int dim = raw.out_dim();
+  const int64_t total = DatabaseSegments(r, raw);
   if (total == 0) ThrowInput("dataset '{}': the database has no segments to fit a PCA on", r.ds.name);
   const double ratio = std::min(1.0, static_cast<double>(cfg.pca.max_samples) / static_cast<double>(total));
   *ratio_out = ratio;
-  const ImageDescriber raw(cfg.DescribeFor(false), *r.grid, r.vocab ? &*r.vocab : nullptr, nullptr, r.feature_dim);
-  const int dim = raw.out_dim();
   std::vector<float> X;
   int64_t accumulated = 0;
   std::atomic<bool> stop{false};
@@ -449,16 +560,50 @@ void PcaStage(Run& r) {
 
 // ---------------- stage 4: describe both splits ----------------
 
+// regions.source: precomputed: one L2-normalised global descriptor per image from the vprbench-global/1 file,
+// matched to the dataset's image order by name (io/global_descriptors.h).
+void PrecomputedStage(Run& r) {
+  const auto t0 = Clock::now();
+  const GlobalDescriptorFile f = ReadGlobalDescriptorFile(r.inputs.descriptors);
+  const GlobalDescriptors db = MatchToImageOrder(f.db, r.ds.db_images, r.inputs.descriptors, "db");
+  GlobalDescriptors fq = f.q;
+  if (!r.ds.objects.empty()) {
+    // Object-of-interest datasets query a subset of the query images (one entry per object): the file's other
+    // query rows are not errors here.
+    const std::set<std::string> used(r.ds.q_images.begin(), r.ds.q_images.end());
+    GlobalDescriptors sub;
+    sub.dim = fq.dim;
+    for (int64_t i = 0; i < fq.count(); ++i)
+      if (used.count(fq.names[i])) {
+        sub.names.push_back(fq.names[i]);
+        sub.data.insert(sub.data.end(), fq.row(i), fq.row(i) + fq.dim);
+      }
+    fq = std::move(sub);
+  }
+  const GlobalDescriptors q = MatchToImageOrder(fq, r.ds.q_images, r.inputs.descriptors, "q");
+  for (const auto& [g, out] : {std::pair{&db, &r.out.db}, std::pair{&q, &r.out.q}}) {
+    std::vector<float> rows = g->data;
+    NormalizeRowsF(rows.data(), g->count(), g->dim);
+    out->dim = g->dim;
+    for (int64_t i = 0; i < g->count(); ++i) out->Append(rows.data() + i * g->dim, 1);
+  }
+  r.db_segments_before_filter = r.out.db.segments();
+  r.precomputed_method = f.method;
+  r.times["db_descriptors"] = Seconds(t0);
+}
+
 void DescribeStage(Run& r) {
+  if (r.cfg.regions.source == RegionSourceKind::kPrecomputed) return PrecomputedStage(r);
   const PcaModel* pca = r.pca ? &*r.pca : nullptr;
   const Vocabulary* vocab = r.vocab ? &*r.vocab : nullptr;
-  const ImageDescriber db(r.cfg.DescribeFor(false), *r.grid, vocab, pca, r.feature_dim);
-  const ImageDescriber q(r.cfg.DescribeFor(true), *r.grid, vocab, pca, r.feature_dim);
+  const ImageDescriber db(DescribeOptionsOf(r, false), *r.grid, vocab, pca, r.feature_dim);
+  const ImageDescriber q(DescribeOptionsOf(r, true), *r.grid, vocab, pca, r.feature_dim);
   if (r.opt.until == RunOptions::Until::kDescriptors) {  // a piece of a sharded run: its ranges' parts only
     DescribeSplit(r.db_in, r.ds, db, r.key_dir, "db", r.threads, r.opt.part_bytes, r.opt.db_range);
     DescribeSplit(r.q_in, r.ds, q, r.key_dir, "q", r.threads, r.opt.part_bytes, r.opt.q_range);
     return;
   }
+  r.db_segments_before_filter = DatabaseSegments(r, db);
   auto t0 = Clock::now();
   r.out.db = DescribeSplit(r.db_in, r.ds, db, r.key_dir, "db", r.threads, r.opt.part_bytes);
   r.times["db_descriptors"] = Seconds(t0);
@@ -620,11 +765,23 @@ void ResultStage(Run& r) {
   j["options"] = cfg.ToJson();
   j["seeds"] = {{"pca", cfg.pca.fit.seed}};
   if (cfg.regions.source == RegionSourceKind::kLocal) j["seeds"]["regions"] = cfg.regions.seed;
-  if (r.vocab)
-    j["vocabulary"] = {{"path", r.inputs.vocabulary.string()}, {"clusters", r.vocab->num_clusters}, {"dim", r.vocab->dim}};
+  if (r.vocab) {
+    j["vocabulary"] = {{"path", r.inputs.vocab_sources.empty() ? r.inputs.vocabulary.string() : r.built_vocabulary.string()},
+                       {"clusters", r.vocab->num_clusters}, {"dim", r.vocab->dim}};
+    if (!r.inputs.vocab_sources.empty()) {
+      j["vocabulary"]["sources"] = Json::array();
+      for (const auto& v : r.inputs.vocab_sources)
+        j["vocabulary"]["sources"].push_back({{"features", v.features.string()}, {"images", v.images.size()},
+                                              {"every", v.image_step}, {"map_rule", v.map_rule}});
+      if (!r.vocab_info.is_null()) j["vocabulary"]["build"] = r.vocab_info;
+      j["seeds"]["vocabulary"] = r.cfg.vocabulary_options.seed;
+    }
+  }
   else
     j["vocabulary"] = nullptr;
   j["pca"] = r.pca_info;
+  if (cfg.regions.source == RegionSourceKind::kPrecomputed)
+    j["precomputed"] = {{"path", r.inputs.descriptors.string()}, {"method", r.precomputed_method}};
   Json recall = Json::object();
   for (size_t i = 0; i < out.recall.ks.size(); ++i) recall[std::to_string(out.recall.ks[i])] = out.recall.recall[i];
   j["recall"] = recall;
@@ -636,7 +793,13 @@ void ResultStage(Run& r) {
   j["recall_denominator"] = out.recall.denominator;
   j["queries_without_positives"] = r.recall_options.queries_without_positives;
   j["num_queries"] = out.recall.num_queries;
-  j["segments"] = {{"database", out.db.segments()}, {"query", out.q.segments()}};
+  j["segments"] = {{"database", out.db.segments()}, {"query", out.q.segments()},
+                   {"database_before_iou_filter", r.db_segments_before_filter}};
+  // Table 7's NumSegDb / NumSegIm.
+  j["segments_per_image"] = {
+      {"database", r.ds.db_images.empty() ? 0.0 : double(out.db.segments()) / double(r.ds.db_images.size())},
+      {"query", r.ds.q_images.empty() ? 0.0 : double(out.q.segments()) / double(r.ds.q_images.size())}};
+  if (r.local_count) j["regions_resolved"] = {{"count", *r.local_count}};
   j["descriptor_dim"] = out.db.dim;
   j["index"] = {{"spec", r.index->name()}, {"search_k", cfg.index.search_k}, {"storage_bytes", r.index->StorageBytes()}};
   j["storage_bytes"] = r.index->StorageBytes();
@@ -671,11 +834,13 @@ std::string RunIdentity(const Dataset& ds, const PipelineConfig& cfg, const Data
   return RunIdOf(DatasetIdentity(ds, ds.Caches(cfg.backbone), ResolveInputs(ds, cfg, ctx)), ds, cfg);
 }
 
-ArtefactDirs CellArtefactDirs(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx,
+CellArtefacts CellArtefactDirs(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx,
                               const fs::path& work_dir) {
-  const std::string identity = DatasetIdentity(ds, ds.Caches(cfg.backbone), ResolveInputs(ds, cfg, ctx));
+  const InputFiles in = ResolveInputs(ds, cfg, ctx);
+  const std::string identity = DatasetIdentity(ds, ds.Caches(cfg.backbone), in);
   return {work_dir / ds.name / HexKey(identity + "#" + cfg.DescriptorKey()),
-          work_dir / ds.name / ("pca-" + HexKey(identity + "#" + cfg.PcaKey()))};
+          work_dir / ds.name / ("pca-" + HexKey(identity + "#" + cfg.PcaKey())), in.vocabulary, in.pca_model,
+          in.descriptors};
 }
 
 RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx, const RunOptions& opt) {

@@ -43,7 +43,7 @@ struct Unit {
   Kind kind;
   size_t cell;     // the cell whose configuration computes it (the first one that needs it)
   int range = 0;   // kRange: 0-based range index
-  ArtefactDirs dirs;
+  CellArtefacts dirs;
   std::vector<fs::path> locks;
   std::vector<size_t> deps;
   int owner = 0;   // 0-based piece
@@ -141,7 +141,7 @@ class ShardRunner {
   // the others finished before it started; units are made only for the cells still to compute.
   void Build() {
     const int n = shard_.count;
-    std::vector<ArtefactDirs> dirs;
+    std::vector<CellArtefacts> dirs;
     std::map<fs::path, int> pca_owner;
     for (const ShardCell& cell : work_.cells) {
       dirs.push_back(CellArtefactDirs(*cell.dataset, cell.config, work_.ctx, work_.run_options.work_dir));
@@ -152,7 +152,7 @@ class ShardRunner {
     for (size_t c = 0; c < work_.cells.size(); ++c) {
       const ShardCell& cell = work_.cells[c];
       if (cell.current()) continue;
-      const ArtefactDirs& d = dirs[c];
+      const CellArtefacts& d = dirs[c];
       std::vector<size_t> deps;
       if (FitsPca(cell.config)) {
         auto [it, fresh] = pca_unit.emplace(d.pca, units_.size());
@@ -246,6 +246,35 @@ ShardWork RunFileShardWork(const RunPlan& plan) {
     w.cells.push_back({c.label, &plan.dataset, c.config, c.file.filename().string(),
                        [&plan, &c] { return CurrentResult(plan, c).has_value(); },
                        [&plan, &c] { ComputeCell(plan, c); }});
+  return w;
+}
+
+ShardWork ExperimentShardWork(const ExperimentPlan& plan, const ExperimentRunOptions& o) {
+  if (o.force) ThrowConfig("--shard with --force: pieces would delete each other's artefacts; remove the work directory instead");
+  ShardWork w;
+  w.ctx = plan.ctx;
+  w.run_options.work_dir = plan.work_dir;
+  w.run_options.threads = plan.threads;
+  for (size_t i = 0; i < plan.cells.size(); ++i) {
+    const PlannedCell& c = plan.cells[i];
+    if (c.dataset_key.empty()) {
+      RunExperiment(plan, o, {i});  // throws the list of missing files
+      continue;
+    }
+    std::string lock = fs::relative(c.result_file, plan.out_dir).string();
+    std::replace(lock.begin(), lock.end(), '/', '_');
+    w.cells.push_back({c.cell.label, &plan.datasets.at(c.dataset_key), c.cell.config, lock,
+                       [&c] {
+                         std::error_code ec;
+                         if (!fs::exists(c.result_file, ec)) return false;
+                         try {
+                           return nlohmann::ordered_json::parse(ReadFile(c.result_file)).value("run_id", "") == c.run_id;
+                         } catch (const std::exception&) {
+                           return false;
+                         }
+                       },
+                       [&plan, &o, i] { RunExperiment(plan, o, {i}); }});
+  }
   return w;
 }
 

@@ -18,6 +18,7 @@
 #include <string>
 
 #include "experiment/run_file.h"
+#include "experiment/runner.h"
 
 namespace vpr {
 
@@ -54,5 +55,8 @@ struct ShardWork {
 ShardReport RunShard(const ShardWork& work, Shard shard);
 // The cells of a run file (PlanRunFile); --force is refused (pieces would delete each other's artefacts).
 ShardWork RunFileShardWork(const RunPlan& plan);
+// The cells of an experiment file (PlanExperiment); a cell is computed by RunExperiment on that cell alone.
+// Cells whose dataset is missing are an error, as for RunExperiment.
+ShardWork ExperimentShardWork(const ExperimentPlan& plan, const ExperimentRunOptions& options);
 
 }  // namespace vpr

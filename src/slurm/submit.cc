@@ -4,6 +4,7 @@
 
 #include <cstdio>
 
+#include "experiment/runner.h"
 #include "util/error.h"
 #include "util/log.h"
 #include "util/strings.h"
@@ -109,19 +110,42 @@ Submission Prepare(const RunFileOptions& run, const SlurmOptions& o) {
   if (run.force) ThrowConfig("submit --force: remove the output folder's results and work/ instead (pieces share them)");
   if (o.array_size < 0) ThrowConfig("submit --array-size {}: must be at least 1", o.array_size);
   if (o.cpus < 0) ThrowConfig("submit --cpus {}: must be at least 1", o.cpus);
-  const RunPlan plan = PlanRunFile(run);
   Submission s;
-  s.name = plan.name;
-  s.out_dir = fs::absolute(plan.out_dir).lexically_normal();
+  const bool experiment = IsExperimentFile(run.config);
+  if (experiment) {
+    ExperimentRunOptions e;
+    e.data_root = run.data_root, e.vocab_root = run.vocab_root, e.datasets_dir = run.datasets_dir, e.out = run.out;
+    e.work_dir = run.work_dir, e.overrides = run.overrides, e.only = run.only, e.stand_in = o.stand_in;
+    e.stand_in_dir = o.stand_in_dir;
+    const ExperimentPlan plan = PlanExperiment(run.config, e);
+    s.name = plan.experiment->name;
+    s.out_dir = fs::absolute(plan.out_dir).lexically_normal();
+    s.cells = static_cast<int>(plan.cells.size());
+    for (const auto& c : plan.cells) s.cells_current += c.done ? 1 : 0;
+  } else {
+    const RunPlan plan = PlanRunFile(run);
+    s.name = plan.name;
+    s.out_dir = fs::absolute(plan.out_dir).lexically_normal();
+    s.cells = static_cast<int>(plan.cells.size());
+    for (const auto& c : plan.cells)
+      if (CurrentResult(plan, c)) ++s.cells_current;
+  }
   s.dir = s.out_dir / "slurm";
-  s.cells = static_cast<int>(plan.cells.size());
-  for (const auto& c : plan.cells)
-    if (CurrentResult(plan, c)) ++s.cells_current;
   const int missing = s.cells - s.cells_current;
   s.pieces = missing == 0 ? 0 : (o.array_size > 0 ? o.array_size : missing);
 
   const std::string program = o.program.empty() ? ThisProgram() : Abs(o.program);
-  const std::vector<std::string> words = RunWords(run, s.out_dir, program);
+  std::vector<std::string> words = RunWords(run, s.out_dir, program);
+  if (o.stand_in) words.push_back("--stand-in");
+  if (!o.stand_in_dir.empty()) {
+    words.push_back("--stand-in-dir");
+    words.push_back(Abs(o.stand_in_dir));
+  }
+  // An experiment's run writes its own report (<out>/report); a run file's is written by `vprbench report`.
+  const std::string report =
+      experiment ? std::string("# (the experiment's run wrote its report to ") + (s.out_dir / "report").string() + ")\n"
+                 : ShellQuote(program) + " report " + ShellQuote(s.out_dir.string()) + " --out " +
+                       ShellQuote((s.out_dir / "report").string()) + "\n";
   // Threads follow the CPUs Slurm gives each task (without --cpus, one), unless --threads was given.
   const std::string threads =
       run.threads > 0 ? std::to_string(run.threads) : std::string("\"${SLURM_CPUS_PER_TASK:-1}\"");
@@ -167,12 +191,11 @@ Submission Prepare(const RunFileOptions& run, const SlurmOptions& o) {
       "  echo \"not merging: submitting the same command again redoes only what is missing\"; exit 1\n"
       "fi\n"
       "{run} --threads {threads} || exit $?\n"
-      "{prog} report {out} --out {report}\n",
+      "{report}",
       fmt::arg("n", s.pieces), fmt::arg("cfg", ShellQuote(Abs(run.config))),
       fmt::arg("hdr", Header(o, job + "-merge", logs + "/merge-%j.out")), fmt::arg("cwd", cwd),
       fmt::arg("logs", ShellQuote(logs)), fmt::arg("status", status), fmt::arg("run", Quoted(words)),
-      fmt::arg("threads", threads), fmt::arg("prog", ShellQuote(program)), fmt::arg("out", ShellQuote(s.out_dir.string())),
-      fmt::arg("report", ShellQuote((s.out_dir / "report").string())));
+      fmt::arg("threads", threads), fmt::arg("report", report));
   return s;
 }
 

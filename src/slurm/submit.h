@@ -18,6 +18,9 @@ struct SlurmOptions {
   std::vector<std::string> sbatch_args;  // more sbatch flags as they are, e.g. --account=lab
   std::string program;                   // the vprbench executable the jobs run (default: this one)
   std::string sbatch = "sbatch";
+  // Experiment files (docs/experiments.md) only: passed on to every job.
+  bool stand_in = false;
+  std::string stand_in_dir;
 };
 
 struct Submission {

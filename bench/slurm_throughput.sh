@@ -6,6 +6,7 @@
 # the N = 1 piece's) / N (CPU time: the 2 cores may be shared with other work, which inflates wall times).
 #
 #   bench/slurm_throughput.sh RUN.yaml DATA_ROOT [N...]
+#   SUBMIT_ARGS=--stand-in bench/slurm_throughput.sh experiments/quickstart.yaml - 1 2 4
 #   bench/slurm_throughput.sh pitts DIR          # synthesise a Pitts30K-shaped world (+ its PCA) into DIR and time it
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -75,11 +76,15 @@ for n in "${sizes[@]}"; do
   export VPRBENCH_TIMES=$work/times-$n
   : >"$VPRBENCH_TIMES"
   t0=$(now)
-  merge=$("$bin" -q submit "$config" --slurm --array-size "$n" --cpus 1 --data-root "$data" --out "$out" \
-    --program "$work/timed.sh" | sed -n 's/^merge job \([0-9]*\):.*/\1/p')
+  # DATA_ROOT "-": none (e.g. an experiment with SUBMIT_ARGS=--stand-in); SUBMIT_ARGS: more submit flags.
+  data_flag=(--data-root "$data")
+  [[ "$data" != "-" ]] || data_flag=()
+  # shellcheck disable=SC2086
+  merge=$("$bin" -q submit "$config" --slurm --array-size "$n" --cpus 1 "${data_flag[@]}" --out "$out" \
+    --program "$work/timed.sh" ${SUBMIT_ARGS:-} | sed -n 's/^merge job \([0-9]*\):.*/\1/p')
   while squeue -h -j "$merge" 2>/dev/null | grep -q .; do sleep 0.2; done
   t1=$(now)
-  [[ -f "$out/report/table.md" ]] || { echo "N=$n: no report; merge log:" >&2; cat "$out"/slurm/logs/merge-*.out >&2; exit 1; }
+  compgen -G "$out/report/*.md" >/dev/null || { echo "N=$n: no report; merge log:" >&2; cat "$out"/slurm/logs/merge-*.out >&2; exit 1; }
   read -r sum longest cpu merge_s < <(awk '$1 != "merge" && $2 == "run" {d = $4 - $3; s += d; c += $5; if (d > m) m = d}
                                       $1 == "merge" && $2 == "run" {g = $4 - $3}
                                       END {printf "%.2f %.2f %.2f %.2f\n", s, m, c, g}' "$VPRBENCH_TIMES")

@@ -7,11 +7,12 @@ VPRBENCH    = $(BUILD)/harness/vprbench
 DEMO_OUT   ?= demo-out
 
 # Debian 12 packages the build, the tests and the demo need (BUILD-NOTES.md); slurm-wlm and munge: the Slurm
-# tests start a single-node Slurm (tests/slurm/local_slurm.sh).
+# tests start a single-node Slurm (tests/slurm/local_slurm.sh); libopencv-dev: pictures (src/viz, synthetic
+# images); chromium: the test that renders the HTML report headless.
 DEB_PACKAGES = build-essential cmake pkg-config libeigen3-dev libhdf5-dev hdf5-tools libyaml-cpp-dev \
   googletest libgtest-dev libopenblas-dev libmatio-dev libcli11-dev nlohmann-json3-dev libfmt-dev \
   libfaiss-dev libflann-dev libqhull-dev zlib1g-dev gnuplot-nox \
-  slurm-wlm munge
+  slurm-wlm munge libopencv-dev chromium
 
 .PHONY: all deps configure build harness test demo tables bench sanitize clean
 
@@ -44,9 +45,20 @@ test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j$(JOBS)
 
 # The quickstart experiment (experiments/quickstart.yaml) on its Pitts30K stand-in world: results, the
-# Markdown/LaTeX/CSV report and the plots in $(DEMO_OUT)/. A second `make demo` recomputes nothing.
+# Markdown/LaTeX/CSV report and the plots in $(DEMO_OUT)/, then the HTML page (tables, plots, gallery), a
+# picture of the best and of the worst query and a SuperSegment picture; their paths are printed last. A
+# second `make demo` recomputes no result.
+DEMO_Q = $(DEMO_OUT)/quickstart
 demo: harness
-	$(VPRBENCH) run experiments/quickstart.yaml --stand-in --out $(DEMO_OUT)/quickstart
+	$(VPRBENCH) run experiments/quickstart.yaml --stand-in --out $(DEMO_Q)
+	$(VPRBENCH) -q report experiments/quickstart.yaml --stand-in --results $(DEMO_Q) --html > /dev/null
+	@ds=$$(ls $(DEMO_Q)/stand-in-worlds/pitts30k-*/pitts30k.yaml | head -1); \
+	  img=$$(ls $(DEMO_Q)/stand-in-worlds/world-*/images/queries | sed -n 9p); \
+	  $(VPRBENCH) -q show --segments "$$img" --dataset "$$ds" --order 0..3 --out $(DEMO_Q)/pictures > $(DEMO_Q)/pictures.txt
+	@echo "demo: HTML page:            $(DEMO_Q)/report/quickstart.html"
+	@for p in $(DEMO_Q)/report/gallery/*-best-1.png $(DEMO_Q)/report/gallery/*-worst-1.png; do \
+	  echo "demo: query picture:        $$p"; done
+	@echo "demo: SuperSegment picture: $$(cat $(DEMO_Q)/pictures.txt)"
 
 # Every paper experiment whose data is under $$VPRBENCH_DATA (or DATA_ROOT=...); the others are listed as
 # skipped with the files they miss.

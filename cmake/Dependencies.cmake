@@ -12,6 +12,8 @@ find_package(ZLIB REQUIRED)                  # deflated members of zip archives 
 set(BLA_VENDOR OpenBLAS)
 find_package(BLAS REQUIRED)
 find_path(CBLAS_INCLUDE_DIR cblas.h PATHS /usr/include/x86_64-linux-gnu/openblas-pthread /usr/include/x86_64-linux-gnu /usr/include/openblas REQUIRED)
+# Pictures (src/viz, synthetic images): imgproc for drawing, imgcodecs for JPEG/PNG (libopencv-dev 4.6).
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)   # no CMake config in Debian; the imported target carries hdf5/serial
 
 add_library(vpr_blas INTERFACE)

@@ -6,6 +6,7 @@
 #include "datasets/check.h"
 #include "datasets/dataset.h"
 #include "util/strings.h"
+#include "viz/image_check.h"
 
 namespace vpr::cli {
 namespace {
@@ -15,7 +16,7 @@ struct DatasetsArgs {
   bool adapters = false;
   std::string name;
   std::vector<std::string> backbones;
-  bool deep = false;
+  bool deep = false, images = false;
 };
 
 void AddContextOptions(CLI::App* app, DatasetsArgs& a) {
@@ -51,7 +52,11 @@ int Check(const DatasetsArgs& a) {
   CheckOptions o;
   o.backbones = a.backbones;
   o.deep = a.deep;
-  const CheckReport r = CheckDataset(YAML::Node(a.name), ctx, o);
+  CheckReport r = CheckDataset(YAML::Node(a.name), ctx, o);
+  if (a.images && r.loaded) {
+    const Dataset ds = LoadDataset(YAML::Node(a.name), ctx);
+    for (auto& issue : viz::CheckImageFiles(ds, o.max_listed)) r.issues.push_back(std::move(issue));
+  }
   std::fputs(r.Text().c_str(), stdout);
   return r.ok() ? 0 : 1;
 }
@@ -73,6 +78,8 @@ Command DatasetsCommand() {
             check->add_option("--backbone", a->backbones,
                               "Backbone whose caches must be complete (repeatable; default: report every backbone)");
             check->add_flag("--deep", a->deep, "Check the mask size and feature shape of every image");
+            check->add_flag("--images", a->images,
+                            "Decode every listed image file (db_dir / q_dir) and check its size against image_size");
             return [a, list, check]() -> int {
               if (list->parsed()) return List(*a);
               if (check->parsed()) return Check(*a);

@@ -17,6 +17,7 @@
 #include "util/error.h"
 #include "util/log.h"
 #include "util/strings.h"
+#include "viz/html.h"
 
 namespace vpr::cli {
 
@@ -29,7 +30,7 @@ struct ReportFlags {
   std::string series, caption, label;
   std::vector<std::string> aliases;
   int recall_k = 1;
-  bool sort = false, log_x = false, no_delta = false, bold_best = false, lf = false, no_gnuplot = false;
+  bool sort = false, log_x = false, no_delta = false, bold_best = false, lf = false, no_gnuplot = false, html = false;
 };
 
 report::ReferenceStyle ParseStyle(const std::string& s) {
@@ -50,11 +51,44 @@ int RunExperimentReport(const ReportFlags& f, const ExperimentRunOptions& eo) {
   else fmt::print("{}", ReadFile(dir / (plan.experiment->name + "." + report::FormatExtension(f.format))));
   for (const auto& p : files.tables) LogInfo("report: wrote {}", p.string());
   for (const auto& p : files.plots) LogInfo("report: wrote {}", p.string());
+  if (!f.html) return 0;
+  viz::RecomputeOptions ro;
+  ro.data_root = eo.data_root;
+  ro.vocab_root = eo.vocab_root;
+  ro.datasets_dir = eo.datasets_dir;
+  ro.threads = eo.threads;
+  const fs::path html = viz::WriteExperimentHtml(plan, results, files, dir, ro);
+  LogInfo("report: wrote {}", html.string());
   return 0;
+}
+
+// The HTML page of `report RESULTS... --html --out DIR`: the table, the plots drawn by this call, a gallery.
+void WriteResultsHtml(const ReportFlags& f, const report::ResultTable& table,
+                      const std::vector<report::LoadedResult>& results, const std::vector<fs::path>& plots) {
+  viz::HtmlReport page;
+  page.title = "vprbench report: " + f.name;
+  page.subtitle.push_back(fmt::format("{} results", results.size()));
+  std::vector<nlohmann::ordered_json> jsons;
+  std::vector<fs::path> files;
+  for (const auto& r : results) {
+    jsons.push_back(r.json);
+    if (!r.path.empty()) files.push_back(r.path);
+  }
+  page.stand_in = viz::AnyStandIn(jsons);
+  page.tables.push_back(table);
+  page.plots = plots;
+  viz::GalleryOptions go;
+  go.pictures_dir = fs::path(f.out) / "gallery";
+  page.gallery = viz::ResultsGallery(files, go, &page.notes);
+  const fs::path html = fs::path(f.out) / (f.name + ".html");
+  viz::WriteHtml(html, page);
+  LogInfo("report: wrote {}", html.string());
 }
 
 int RunReport(const ReportFlags& f) {
   report::FormatExtension(f.format);  // validates --format
+  if (f.html && (f.out.empty() || f.inputs.empty()))
+    ThrowConfig("report --html needs result files and --out DIR (the page is DIR/{}.html)", f.name);
   if (!f.plot.empty() && f.out.empty()) ThrowConfig("report --plot {} needs --out DIR for the script, data and images", f.plot);
   if (!f.plot.empty() && f.plot != "storage" && f.plot != "time" && f.plot != "both")
     ThrowConfig("report --plot '{}' is not one of storage, time, both", f.plot);
@@ -107,7 +141,11 @@ int RunReport(const ReportFlags& f) {
     WriteFileAtomic(p, report::Render(table, fmt_name, wo));
     LogInfo("report: wrote {}", p.string());
   }
-  if (f.plot.empty()) return 0;
+  std::vector<fs::path> plots;
+  if (f.plot.empty()) {
+    if (f.html) WriteResultsHtml(f, table, results, plots);
+    return 0;
+  }
   if (results.empty()) ThrowConfig("report --plot needs result files (the paper's table alone has no points to plot)");
   std::vector<report::PlotSpec::Axis> axes;
   if (f.plot == "storage" || f.plot == "both") axes.push_back(report::PlotSpec::Axis::kStorage);
@@ -126,10 +164,12 @@ int RunReport(const ReportFlags& f) {
       ps.paper_dataset = f.paper_points;
     }
     const report::PlotOutcome o = report::WritePlot(results, ps, f.out, !f.no_gnuplot);
+    if (o.ran) plots.push_back(o.png);
     for (const auto& line : Split(o.message, '\n'))
       if (o.ran || f.no_gnuplot) LogInfo("report: {}", line);
       else LogWarn("report: {}", line);
   }
+  if (f.html) WriteResultsHtml(f, table, results, plots);
   return 0;
 }
 
@@ -167,6 +207,9 @@ Command ReportCommand() {
             sub.add_option("--series", f->series, "Plot one line per value of this field");
             sub.add_flag("--log-x", f->log_x, "Logarithmic x axis in plots");
             sub.add_flag("--no-gnuplot", f->no_gnuplot, "Write the gnuplot script and data only");
+            sub.add_flag("--html", f->html,
+                         "Also write one self-contained HTML page (tables, plots, a gallery of best / worst / "
+                         "disagreeing queries): <out>/<name>.html, or <report dir>/<experiment>.html");
             sub.add_option("--reference", f->reference,
                            "The paper's table (results/paper/NAME.yaml): its numbers beside ours; alone, prints it");
             sub.add_option("--ref-style", f->ref_style, "inline (72.4 (paper 73.1, -0.7)), columns or none")

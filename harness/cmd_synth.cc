@@ -19,7 +19,7 @@ Command SynthCommand() {
               std::optional<uint64_t> seed;
               std::optional<int> db, queries, dim, threads, without_positives;
               std::optional<double> masks_per_image;
-              bool no_edge_cases = false, with_collinear = false, variants = false;
+              bool no_edge_cases = false, with_collinear = false, variants = false, no_images = false;
             };
             auto f = std::make_shared<Flags>();
             sub.add_option("--preset", f->preset, "Preset: " + Join(synth::SynthOptions::PresetNames(), ", "))
@@ -34,6 +34,8 @@ Command SynthCommand() {
             sub.add_option("--dim", f->dim, "Feature dimension D");
             sub.add_option("--masks-per-image", f->masks_per_image, "Target mean number of masks per image");
             sub.add_flag("--no-edge-cases", f->no_edge_cases, "Omit the 1/2/3/4-mask and duplicate-centroid images");
+            sub.add_flag("--no-images", f->no_images,
+                         "Do not write the false-colour JPEG renders of the views (images/db, images/queries)");
             sub.add_flag("--with-collinear", f->with_collinear,
                          "Add a database and a query image whose mask centroids are collinear (vertical stripes)");
             sub.add_flag("--variants", f->variants,
@@ -51,6 +53,7 @@ Command SynthCommand() {
               if (f->masks_per_image) o.masks_per_image = *f->masks_per_image;
               if (f->no_edge_cases) o.edge_cases = false;
               if (f->with_collinear) o.with_collinear = true;
+              if (f->no_images) o.images = false;
               if (f->threads) o.threads = *f->threads;
               o.Check();
               const synth::SynthSummary s = synth::WriteSynthDataset(o, f->out);

@@ -29,5 +29,6 @@ Command PlanCommand();
 Command CheckCommand();
 Command SubmitCommand();
 Command VocabCommand();
+Command ShowCommand();
 
 }  // namespace vpr::cli

@@ -11,7 +11,7 @@ namespace vpr::cli {
 
 std::vector<Command> AllCommands() {
   return {InspectCommand(), SynthCommand(), PlanCommand(), RunCommand(), DatasetsCommand(), ReportCommand(),
-          CheckCommand(), VocabCommand(), SubmitCommand()};
+          CheckCommand(), VocabCommand(), SubmitCommand(), ShowCommand()};
 }
 
 }  // namespace vpr::cli

@@ -1,5 +1,5 @@
 # One library per concept; data flows one way (util -> io -> segments/aggregate/search/rank/eval ->
-# datasets/synth -> describe -> experiment -> report/slurm/harness). synth writes the original cache layout through io.
+# datasets/synth -> describe -> experiment -> report/slurm -> viz -> harness). synth writes the original cache layout through io.
 add_subdirectory(util)
 add_subdirectory(io)
 add_subdirectory(segments)
@@ -13,3 +13,4 @@ add_subdirectory(describe)
 add_subdirectory(experiment)
 add_subdirectory(report)
 add_subdirectory(slurm)
+add_subdirectory(viz)

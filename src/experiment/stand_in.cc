@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/pickle.h"
+#include "synth/images.h"
 #include "synth/synth.h"
 #include "synth/world.h"
 #include "util/error.h"
@@ -77,12 +78,20 @@ WorldFiles EnsureWorld(const synth::SynthOptions& o, const fs::path& root) {
   w.dir = root / ("world-" + OptionsKey(o));
   w.world = synth::BuildWorld(o);
   w.paths = synth::SynthLayout(o, w.dir);
-  if (fs::exists(w.dir / "done")) return w;
+  if (fs::exists(w.dir / "done")) {
+    // Worlds written before synth drew pictures get them now (the caches are untouched).
+    if (!fs::exists(w.dir / "images-done")) {
+      synth::WriteViewImages(w.world, w.dir, o.threads);
+      WriteFileAtomic(w.dir / "images-done", "ok\n");
+    }
+    return w;
+  }
   const fs::path tmp = root / fmt::format(".world-{}.{}", OptionsKey(o), getpid());
   fs::remove_all(tmp);
   LogInfo("stand-in: writing a synthetic world ({} db / {} query images, seed {}) to {}", o.db, o.queries, o.seed,
           w.dir.string());
   synth::WriteSynthWorld(w.world, tmp);
+  WriteFileAtomic(tmp / "images-done", "ok\n");
   WriteFileAtomic(tmp / "done", "ok\n");
   std::error_code ec;
   fs::rename(tmp, w.dir, ec);
@@ -133,6 +142,8 @@ fs::path WriteStandIn(const YAML::Node& real, const DatasetContext& ctx, const S
   d["caches"]["dinov2_vitg14"] = files;
   // Every other backbone the experiments name reads the same world (a stand-in has one encoder).
   for (const char* b : {"dinov2_vitb14_nv", "radio_v2", "fastsam"}) d["caches"][b] = YAML::Clone(files);
+  d["db_dir"] = synth::DatabaseImageDir(w.dir).string();  // the false-colour pictures (synth/images.h)
+  d["q_dir"] = synth::QueryImageDir(w.dir).string();
   d["vocabulary"]["domain"] = w.paths.vocabulary.string();
   d["vocabulary"]["map"] = w.paths.vocabulary.string();
   d["queries_without_positives"] =

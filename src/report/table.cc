@@ -410,6 +410,49 @@ std::string ToMarkdown(const ResultTable& t, const WriteOptions& o) {
   return out;
 }
 
+std::string EscapeHtml(std::string_view s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '&') out += "&amp;";
+    else if (c == '<') out += "&lt;";
+    else if (c == '>') out += "&gt;";
+    else if (c == '"') out += "&quot;";
+    else out += c;
+  }
+  return out;
+}
+
+std::string ToHtml(const ResultTable& t, const WriteOptions& o) {
+  const Grid g = Layout(t, o, false);
+  auto align = [](Align a) { return a == Align::kLeft ? "left" : a == Align::kCenter ? "center" : "right"; };
+  std::string out = "<table class=\"results\">\n";
+  if (!t.caption.empty()) out += "<caption>" + EscapeHtml(t.caption) + "</caption>\n";
+  out += "<thead>\n";
+  if (g.has_groups) {  // a spanning row for the column groups
+    out += "<tr><th></th>";
+    for (size_t j = 0; j < g.columns.size();) {
+      size_t k = j;
+      while (k < g.columns.size() && g.columns[k].group == g.columns[j].group) ++k;
+      out += fmt::format("<th colspan=\"{}\">{}</th>", k - j, EscapeHtml(g.columns[j].group));
+      j = k;
+    }
+    out += "</tr>\n";
+  }
+  out += "<tr><th style=\"text-align:left\">" + EscapeHtml(g.row_header) + "</th>";
+  for (const auto& c : g.columns) out += fmt::format("<th style=\"text-align:{}\">{}</th>", align(c.align), EscapeHtml(c.header));
+  out += "</tr>\n</thead>\n<tbody>\n";
+  for (size_t i = 0; i < g.rows.size(); ++i) {
+    const bool new_section = i > 0 && g.rows[i]->section != g.rows[i - 1]->section;
+    out += new_section ? "<tr class=\"section\">" : "<tr>";
+    out += "<th style=\"text-align:left\">" + EscapeHtml(g.rows[i]->label) + "</th>";
+    for (size_t j = 0; j < g.cells[i].size(); ++j)
+      out += fmt::format("<td style=\"text-align:{}\">{}</td>", align(g.columns[j].align),
+                         CellText(g.cells[i][j], o.missing, EscapeHtml, "<b>", "</b>"));
+    out += "</tr>\n";
+  }
+  return out + "</tbody>\n</table>\n";
+}
+
 std::string ToLatex(const ResultTable& t, const WriteOptions& o) {
   const Grid g = Layout(t, o, false);
   const std::string missing = o.missing == "-" ? "--" : EscapeLatex(o.missing);

@@ -101,6 +101,11 @@ std::string ToMarkdown(const ResultTable& table, const WriteOptions& options = {
 std::string ToLatex(const ResultTable& table, const WriteOptions& options = {});
 // CSV always writes references as separate columns (inline text would not be a number).
 std::string ToCsv(const ResultTable& table, const WriteOptions& options = {});
+// An HTML <table> fragment (class "results"; groups as a spanning header row, bold best as <b>), for the
+// self-contained HTML page of src/viz/html.h.
+std::string ToHtml(const ResultTable& table, const WriteOptions& options = {});
+// &, <, >, " as HTML entities.
+std::string EscapeHtml(std::string_view s);
 // format: "md" | "markdown" | "tex" | "latex" | "csv".
 std::string Render(const ResultTable& table, std::string_view format, const WriteOptions& options = {});
 // The file extension for a format name ("md", "tex", "csv").

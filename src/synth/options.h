@@ -18,6 +18,9 @@ struct SynthOptions {
   int width = 224, height = 168;
   int sam_width = 0, sam_height = 0;
   int dim = 64;
+  // False-colour renders of the views (JPEG, DINO input size) under images/db and images/queries, named like
+  // the cache keys; the dataset.yaml then names them as db_dir / q_dir. They do not change any cache.
+  bool images = true;
 
   // Images. Places are strips seen by `db_per_place` database windows each; queries look at a random place
   // (shifted); `queries_without_positives` of them look at a place absent from the database (-1 = auto:

@@ -11,6 +11,7 @@
 
 #include "io/caches.h"
 #include "io/torch_pt.h"
+#include "synth/images.h"
 #include "synth/kmeans.h"
 #include "synth/masks.h"
 #include "synth/rng.h"
@@ -310,6 +311,11 @@ SynthSummary WriteSynthWorld(const World& world, const fs::path& out_dir, std::c
     WriteFileAtomic(P.gt_json, DumpLines(gt));
   }
 
+  if (opts.images) {
+    const size_t n = WriteViewImages(world, out_dir, threads);
+    LogDebug("synth: {} images written after {:.2f} s", n, elapsed());
+  }
+
   const auto t1 = std::chrono::steady_clock::now();
   sum.seconds = std::chrono::duration<double>(t1 - t0).count();
 
@@ -431,9 +437,11 @@ SynthSummary WriteSynthWorld(const World& world, const fs::path& out_dir, std::c
         "ground_truth:\n"
         "  radius: {}\n"
         "queries_without_positives: skip\n"
-        "expected_counts: {{db: {}, query: {}}}\n",
+        "expected_counts: {{db: {}, query: {}}}\n{}",
         opts.preset, opts.seed, name, opts.width, opts.height, sw, sh, vocab, vocab, rel(P.db_masks), rel(P.q_masks),
-        rel(P.db_features), rel(P.q_features), kPositiveRadius, sum.db_images, sum.q_images);
+        rel(P.db_features), rel(P.q_features), kPositiveRadius, sum.db_images, sum.q_images,
+        opts.images ? fmt::format("db_dir: {}\nq_dir: {}\n", rel(DatabaseImageDir(out_dir)), rel(QueryImageDir(out_dir)))
+                    : std::string());
     WriteFileAtomic(P.dataset_yaml, yaml);
   }
   LogInfo("synth: wrote {} ({} + {} masks, {:.1f} per image [{}, {}], {} queries without positives, {} patch "

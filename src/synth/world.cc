@@ -346,8 +346,11 @@ World BuildWorld(const SynthOptions& opts) {
 }
 
 std::vector<int> RenderLabels(const World& world, const View& view) {
+  return RenderLabelsAt(world, view, world.opts.SamWidth(), world.opts.SamHeight());
+}
+
+std::vector<int> RenderLabelsAt(const World& world, const View& view, int sw, int sh) {
   const SynthOptions& o = world.opts;
-  const int sw = o.SamWidth(), sh = o.SamHeight();
   const double sx = static_cast<double>(o.width) / sw, sy = static_cast<double>(o.height) / sh;
   const Place& pl = world.places[view.place];
   std::vector<int> labels(static_cast<size_t>(sw) * sh);

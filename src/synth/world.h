@@ -78,6 +78,8 @@ World BuildWorld(const SynthOptions& opts);
 
 // Entity id at every SAM pixel of a view ([sam_h * sam_w], row-major); the pixel centre is sampled.
 std::vector<int> RenderLabels(const World& world, const View& view);
+// The same at any raster size (the view is sampled at out_w x out_h pixel centres); RenderLabels is the SAM size.
+std::vector<int> RenderLabelsAt(const World& world, const View& view, int out_w, int out_h);
 // Entity id at the centre of every feature patch ([grid_h * grid_w], row-major i * w + j).
 std::vector<int> PatchEntities(const World& world, const View& view);
 

@@ -51,6 +51,11 @@ variants:
     regions: {order: 1}
     aggregation: sap
     pca: false
+  - label: sap o1 nearest grid
+    regions: {order: 1}
+    aggregation: sap
+    aggregation_options: {nearest_grid: true}
+    pca: false
   - label: sap-mask o1
     regions: {order: 1}
     aggregation: sap-mask

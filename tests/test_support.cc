@@ -52,6 +52,17 @@ std::set<std::string> JsonFiles(const fs::path& dir) {
 
 }  // namespace
 
+void WriteJpegHeader(const fs::path& path, int width, int height) {
+  std::string b = {'\xFF', '\xD8', '\xFF', '\xE0', 0, 16, 'J', 'F', 'I', 'F', 0, 1, 1, 0, 0, 1, 0, 1, 0, 0};
+  const std::string sof = {'\xFF', '\xC0', 0, 17, 8, static_cast<char>(height >> 8), static_cast<char>(height & 255),
+                           static_cast<char>(width >> 8), static_cast<char>(width & 255), 3,
+                           1, 0x22, 0, 2, 0x11, 1, 3, 0x11, 1};
+  b += sof;
+  b += std::string{'\xFF', '\xD9'};
+  fs::create_directories(path.parent_path());
+  WriteFileAtomic(path, b);
+}
+
 void ExpectSameResults(const fs::path& dir, const fs::path& expected_dir) {
   const std::set<std::string> files = JsonFiles(dir), expected = JsonFiles(expected_dir);
   ASSERT_FALSE(expected.empty()) << "no results in " << expected_dir;

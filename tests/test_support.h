@@ -27,6 +27,10 @@ fs::path SegvladDevDir();
 // the PCA artefact was reused (pca.path, pca.reused). Metrics, predictions, options and identities must be equal.
 void ExpectSameResults(const fs::path& dir, const fs::path& expected_dir);
 
+// A JPEG file holding only the markers that give its size (SOI, APP0/JFIF, SOF0 with 3 components, EOI): what
+// io/image_size.h reads, without any pixels.
+void WriteJpegHeader(const fs::path& path, int width, int height);
+
 }  // namespace vpr::test
 
 // Expects `stmt` to throw an exception whose what() contains every one of the given substrings.

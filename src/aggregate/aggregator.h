@@ -51,6 +51,9 @@ struct AggregationOptions {
   SoftVladDefinition soft_definition = SoftVladDefinition::kAnyLoc;
   double p = 3.0;            // gem: 1 = average, large p -> max
   GemNegatives gem_negatives = GemNegatives::kSigned;
+  // sap on SAM segments: masks onto the grid by the paper's nearest resize (segments/grid_nearest.h) instead of
+  // SegVLAD's any-pixel rule (the describer applies it; SuperSegments left without a patch are dropped).
+  bool nearest_grid = false;
   bool operator==(const AggregationOptions&) const = default;
   // VLAD methods give C*D dimensions and need a vocabulary; pooling methods give D.
   bool UsesVocabulary() const { return method == Aggregation::kVladHard || method == Aggregation::kVladSoft; }

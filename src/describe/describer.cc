@@ -2,7 +2,8 @@
 
 #include <algorithm>
 
-#include "segments/iou_filter.h"
+#include "segments/grid_nearest.h"
+
 #include "util/error.h"
 
 namespace vpr {
@@ -38,10 +39,32 @@ SuperSegments ImageDescriber::Expand(const ImageSegments& seg, ImageDescription*
   return ss;
 }
 
+ImageSegments ImageDescriber::SegmentsOf(const RegionInput& in, bool need_masks) const {
+  ImageSegments seg = source_->Segments(in, /*need_adjacency=*/options_.regions.order > 0, need_masks);
+  // aggregation_options.nearest_grid: the masks map onto the grid by the nearest resize of the paper's SAP
+  // (segments/grid_nearest.h) instead of SegVLAD's any-pixel rule; the adjacency is the masks' as before.
+  if (options_.aggregation.nearest_grid && seg.pixel_masks())
+    seg.base = MasksToGridNearest(*seg.pixel_masks(), grid_->grid_h(), grid_->grid_w());
+  return seg;
+}
+
+std::optional<std::vector<int>> ImageDescriber::KeptRows(const ImageSegments& seg, const SuperSegments& ss) const {
+  if (!seg.keep_rows.empty()) return seg.keep_rows;
+  if (!options_.aggregation.nearest_grid) return std::nullopt;
+  // The nearest rule misses thin masks: SuperSegments left without a patch (the reference's NaN rows) are left
+  // out of the image's descriptors.
+  std::vector<int> rows;
+  for (int s = 0; s < ss.grid.rows(); ++s)
+    if (ss.grid.RowCount(s) > 0) rows.push_back(s);
+  if (rows.size() == static_cast<size_t>(ss.grid.rows())) return std::nullopt;
+  return rows;
+}
+
 RegionSet ImageDescriber::Regions(const RegionInput& in, ImageDescription* keep) const {
-  const ImageSegments seg = source_->Segments(in, options_.regions.order > 0, false);
+  const ImageSegments seg = SegmentsOf(in, false);
   SuperSegments ss = Expand(seg, keep);
-  return seg.keep_rows.empty() ? std::move(ss.grid) : SelectRows(ss.grid, seg.keep_rows);
+  const std::optional<std::vector<int>> rows = KeptRows(seg, ss);
+  return rows ? SelectRows(ss.grid, *rows) : std::move(ss.grid);
 }
 
 namespace {
@@ -62,9 +85,9 @@ ImageDescription ImageDescriber::DescribeRaw(const RegionInput& in, const Featur
   out.dim = out_dim();
   // SAM found nothing (and no object is appended): no segments; a query with none counts as a miss.
   if (reads_masks() && in.masks && in.masks->count() == 0 && !in.object_mask) return out;
-  const bool filter = options_.iou_psi < 1.0;
-  const bool need_masks = aggregator_->needs_masks() || (filter && source_->has_pixel_masks());
-  const ImageSegments seg = source_->Segments(in, /*need_adjacency=*/options_.regions.order > 0, need_masks);
+  const bool tables = options_.iou_tables;
+  const bool need_masks = aggregator_->needs_masks() || (tables && source_->has_pixel_masks());
+  const ImageSegments seg = SegmentsOf(in, need_masks);
   SuperSegments ss = Expand(seg, keep_intermediates ? &out : nullptr);
   if (ss.grid.cols() != features.h * features.w)
     ThrowInput("image '{}': the feature grid is {}x{} but the masks map onto a {}x{} grid", features.image, features.h,
@@ -75,18 +98,18 @@ ImageDescription ImageDescriber::DescribeRaw(const RegionInput& in, const Featur
   ai.masks = seg.pixel_masks();
   ai.expansion = &ss.order_adjacency;
   out.raw = aggregator_->Aggregate(ai, keep_intermediates ? &out.labels : nullptr);
-  std::vector<int> rows = seg.keep_rows;  // object queries: the virtual segment's SuperSegment only
-  if (filter) {
+  // Object queries: the virtual segment's SuperSegment only; nearest_grid: the SuperSegments with a patch.
+  const std::optional<std::vector<int>> rows = KeptRows(seg, ss);
+  if (tables) {
     // Paper 5.5: IoU of the SuperSegments' pixel masks (their "pixel area"), or of their grid masks when the
     // source has no pixel masks (local cells).
-    const RegionSet px =
-        seg.pixel_masks() ? SuperSegmentPixelMasks(*seg.pixel_masks(), ss.order_adjacency) : ss.grid;
-    rows = IouFilterKept(px, options_.iou_psi);
+    RegionSet px = seg.pixel_masks() ? SuperSegmentPixelMasks(*seg.pixel_masks(), ss.order_adjacency) : ss.grid;
+    if (rows) px = SelectRows(px, *rows);
+    out.iou = MakeIouTable(px);
   }
-  out.num_before_filter = ss.grid.rows();
-  if (!rows.empty() || filter) {
-    out.raw = SelectMatrixRows(out.raw, raw_dim(), rows);
-    ss.grid = SelectRows(ss.grid, rows);
+  if (rows) {
+    out.raw = SelectMatrixRows(out.raw, raw_dim(), *rows);
+    ss.grid = SelectRows(ss.grid, *rows);
   }
   out.num_segments = ss.grid.rows();
   if (keep_intermediates) out.regions = std::move(ss.grid);

@@ -14,6 +14,7 @@
 #include "io/caches.h"
 #include "segments/adjacency.h"
 #include "segments/grid.h"
+#include "segments/iou_filter.h"
 #include "segments/region_source.h"
 
 namespace vpr {
@@ -23,9 +24,10 @@ struct DescribeOptions {
   RegionOptions regions;
   AggregationOptions aggregation;
   PcaPrecision precision = PcaPrecision::kFloat64;  // PCA transform arithmetic
-  // Paper 5.5 (database side): SuperSegments whose IoU (in pixels, or on the grid for sources without pixel
-  // masks) with a larger kept one exceeds psi are dropped; 1 = off.
-  double iou_psi = 1.0;
+  // Paper 5.5 (database side): compute each image's IouTable (areas and pairwise intersections of its
+  // SuperSegments, in pixels, or on the grid for sources without pixel masks). The filter itself runs per
+  // cell after describing (IouFilterKept), so that every psi of a sweep shares the unfiltered descriptors.
+  bool iou_tables = false;
   std::optional<int> local_count;  // regions.count = auto resolved (the dataset's mean segments per image)
   bool operator==(const DescribeOptions&) const = default;
 };
@@ -35,7 +37,7 @@ struct ImageDescription {
   int dim = 0;
   std::vector<float> descriptors;  // [S, dim]: what the index receives
   std::vector<double> raw;         // [S, raw_dim] before PCA (the aggregation's float64 output)
-  int num_before_filter = 0;       // SuperSegments before the IoU filter
+  std::optional<IouTable> iou;     // DescribeOptions::iou_tables: one row per descriptor
   // Intermediates, kept when asked (tests, diagnostics).
   std::optional<Adjacency> adjacency;
   BoolMatrix order_adjacency;
@@ -72,6 +74,9 @@ class ImageDescriber {
   RegionSet Regions(const RegionInput& in, ImageDescription* keep = nullptr) const;
 
  private:
+  ImageSegments SegmentsOf(const RegionInput& in, bool need_masks) const;
+  // Rows of the SuperSegments that are the image's descriptors (nullopt = all).
+  std::optional<std::vector<int>> KeptRows(const ImageSegments& seg, const SuperSegments& ss) const;
   SuperSegments Expand(const ImageSegments& seg, ImageDescription* keep) const;
   DescribeOptions options_;
   const GridMapping* grid_;

@@ -230,6 +230,11 @@ std::vector<ConfigField> BuildFields() {
                      })));
   f.push_back(Field("regions.source", "regions", "where the regions come from: " + EnumChoices<RegionSourceKind>(),
                     VPR_REF(regions.source)));
+  f.push_back(Field("regions.query_crop", "regions",
+                    "sam: revisitop queries cut to their gnd box as far as whole-image caches allow (each mask clipped to the box, empty masks dropped)",
+                    VPR_REF(regions.query_crop), Spec().Flags("crop", "").Applies([](const PipelineConfig& c) {
+                      return Is(c, RegionSourceKind::kSam);
+                    })));
   f.push_back(Field("regions.patch_size", "regions", "patches: square side in pixels at image resolution (table 7)",
                     VPR_REF(regions.patch_size), Spec().Prefix("P").Applies([](const PipelineConfig& c) {
                       return Is(c, RegionSourceKind::kPatches);
@@ -273,6 +278,11 @@ std::vector<ConfigField> BuildFields() {
                     "gem over signed features: signed (sign(x)|x|^p, p = 1 is the average) or clamp (max(x, 1e-6)^p)",
                     VPR_REF(aggregation.gem_negatives), Spec().Applies([](const PipelineConfig& c) {
                       return !Is(c, RegionSourceKind::kPrecomputed) && c.aggregation.method == Aggregation::kGem;
+                    })));
+  f.push_back(Field("aggregation_options.nearest_grid", "agg",
+                    "sap on sam: masks onto the feature grid by the nearest resize of the paper's SAP code (thin masks may miss every patch; such SuperSegments are dropped) instead of SegVLAD's any-pixel rule",
+                    VPR_REF(aggregation.nearest_grid), Spec().Flags("nearest", "").Applies([](const PipelineConfig& c) {
+                      return Is(c, RegionSourceKind::kSam) && c.aggregation.method == Aggregation::kSap;
                     })));
   auto builds = [](const PipelineConfig& c) {
     return c.aggregation.UsesVocabulary() && !Is(c, RegionSourceKind::kPrecomputed) && c.BuildsVocabulary();
@@ -414,6 +424,9 @@ void PipelineConfig::Check() const {
   if ((r.source == RegionSourceKind::kGlobal || r.source == RegionSourceKind::kPrecomputed) && r.order != 0)
     ThrowConfig("regions.order: {} has no meaning with regions.source = {} (one region, no neighbours): use 0", r.order,
                 EnumName(r.source));
+  if (r.query_crop && r.source != RegionSourceKind::kSam)
+    ThrowConfig("regions.query_crop: crops the SAM masks of revisitop queries; it needs regions.source = sam, not {}",
+                EnumName(r.source));
   if (r.patch_size < 1) ThrowConfig("regions.patch_size: {} must be >= 1 pixel", r.patch_size);
   if (r.count && *r.count < 1) ThrowConfig("regions.count: {} must be >= 1 (or auto)", *r.count);
   if (r.source == RegionSourceKind::kPrecomputed && pca.enabled)
@@ -426,6 +439,9 @@ void PipelineConfig::Check() const {
   if (!(aggregation.temperature > 0)) ThrowConfig("aggregation_options.temperature: {} must be > 0", aggregation.temperature);
   if (!(aggregation.p > 0)) ThrowConfig("aggregation_options.p: {} must be > 0", aggregation.p);
   if (!(iou_filter.psi >= 0 && iou_filter.psi <= 1)) ThrowConfig("iou_filter.psi: {} must be in [0, 1]", iou_filter.psi);
+  if (aggregation.nearest_grid && !(aggregation.method == Aggregation::kSap && r.source == RegionSourceKind::kSam))
+    ThrowConfig("aggregation_options.nearest_grid: the nearest mask-to-grid rule is SAP's on SAM segments; it needs "
+                "aggregation = sap and regions.source = sam (not {} on {})", EnumName(aggregation.method), EnumName(r.source));
   if (aggregation.method == Aggregation::kGap && r.source != RegionSourceKind::kGlobal)
     ThrowConfig("aggregation: gap pools the whole image; use it with regions.source = global (sap pools regions)");
   if (aggregation.method == Aggregation::kSapMask && r.source == RegionSourceKind::kLocal)
@@ -475,7 +491,7 @@ DescribeOptions PipelineConfig::DescribeFor(bool query) const {
       d.regions.source = RegionSourceKind::kSam;
     }
   }
-  if (!query) d.iou_psi = iou_filter.psi;
+  d.iou_tables = !query;  // the IoU filter (database side) runs per cell on these tables
   return d;
 }
 
@@ -484,9 +500,11 @@ DescribeOptions PipelineConfig::DescribeFor(bool query) const {
 std::string PipelineConfig::CanonicalString() const { return RenderGroups(*this, 0, Groups().size()); }
 
 std::string PipelineConfig::DescriptorKey() const {
-  // Everything that changes the per-segment descriptors (not search, ranking or evaluation).
+  // Everything that changes the per-segment descriptors (not the IoU filter, which selects database rows per
+  // cell before the index is built, nor search, ranking or evaluation).
   const auto& g = Groups();
-  return RenderGroups(*this, 0, std::find(g.begin(), g.end(), "pca") - g.begin() + 1);
+  const size_t iou = std::find(g.begin(), g.end(), "iou") - g.begin();
+  return RenderGroups(*this, 0, iou) + "|" + RenderGroups(*this, iou + 1, iou + 2);
 }
 
 std::string PipelineConfig::PcaKey() const {

@@ -114,7 +114,8 @@ struct PipelineConfig {
   // The fields left out of the canonical string reset to their defaults: FromCanonicalString(CanonicalString())
   // == Normalized().
   PipelineConfig Normalized() const;
-  // The prefix of the canonical string that determines the descriptors (cache keys of artefacts).
+  // The groups of the canonical string that determine the descriptors (cache keys of artefacts): those up to
+  // and including "pca", without "iou" (the database is stored unfiltered, experiment/iou_tables.h).
   std::string DescriptorKey() const;
   std::string PcaKey() const;
 

@@ -13,12 +13,15 @@
 #include "aggregate/vocabulary.h"
 #include "describe/describer.h"
 #include "eval/revisitop.h"
+#include "experiment/iou_tables.h"
 #include "io/caches.h"
 #include "io/global_descriptors.h"
+#include "io/image_size.h"
 #include "io/sklearn_pca.h"
 #include "search/index.h"
 #include "segments/grid.h"
 #include "segments/local.h"
+#include "segments/query_crop.h"
 #include "util/blas.h"
 #include "util/error.h"
 #include "util/log.h"
@@ -39,7 +42,8 @@ double Seconds(Clock::time_point t0) { return std::chrono::duration<double>(Cloc
 
 // Bump when the artefact format or the descriptor arithmetic changes: old artefacts are then not reused.
 // v2: the canonical string (and so the artefact keys) is generated from the field table.
-constexpr const char* kArtefactVersion = "artefacts-v2";
+// v3: the database is stored unfiltered with its IoU tables (db-extra parts); psi left the descriptor key.
+constexpr const char* kArtefactVersion = "artefacts-v3";
 
 // ---------------- identities (what artefacts and results depend on) ----------------
 
@@ -64,6 +68,14 @@ struct InputFiles {
   }
 };
 
+// revisitop query boxes (regions.query_crop cuts the query masks to them).
+std::string QueryBoxesKey(const Dataset& ds) {
+  if (ds.gt.query_boxes.empty()) return "";
+  std::string k;
+  for (const auto& b : ds.gt.query_boxes) k += fmt::format("{},{},{},{};", b[0], b[1], b[2], b[3]);
+  return "|boxes:" + HexKey(k);
+}
+
 // What the artefacts depend on besides the configuration: the image lists, the cache files and InputFiles.
 std::string DatasetIdentity(const Dataset& ds, const CacheFiles& files, const InputFiles& in) {
   return fmt::format("{}|{}|{}|{}|{}x{}|{}x{}|{}|{}|{}|{}|{}|{}{}", kArtefactVersion, ds.name,
@@ -71,7 +83,9 @@ std::string DatasetIdentity(const Dataset& ds, const CacheFiles& files, const In
                      ds.image_height, ds.sam_width, ds.sam_height, FileStamp(files.db_masks), FileStamp(files.q_masks),
                      FileStamp(files.db_features), FileStamp(files.q_features), FileStamp(in.vocabulary),
                      FileStamp(in.pca_model), in.descriptors.empty() ? std::string() : fmt::format("|{}", FileStamp(in.descriptors)))
-         + (in.vocab_sources.empty() ? std::string() : "|vocab-sources:" + in.VocabSourcesKey());
+         + (in.vocab_sources.empty() ? std::string() : "|vocab-sources:" + in.VocabSourcesKey())
+         // revisitop query boxes (regions.query_crop cuts the query masks to them)
+         + QueryBoxesKey(ds);
 }
 
 std::string GroundTruthKey(const Dataset& ds) {
@@ -128,6 +142,12 @@ InputFiles ResolveInputs(const Dataset& ds, const PipelineConfig& cfg, const Dat
 
 // ---------------- the run's state, filled stage by stage ----------------
 
+// regions.query_crop: query i's gnd box and the size of its original image (segments/query_crop.h).
+struct QueryCrop {
+  std::array<double, 4> box{};
+  ImageSize original;
+};
+
 struct SplitInput {
   std::string split;  // "database" / "query"
   const std::vector<std::string>* names = nullptr;
@@ -135,6 +155,7 @@ struct SplitInput {
   const FeatureCache* features = nullptr;
   const std::vector<OoiObject>* objects = nullptr;  // object queries: objects[i] belongs to image i
   int feature_dim = 0;                               // D, checked on every image read
+  const std::vector<QueryCrop>* crops = nullptr;     // regions.query_crop: crops[i] belongs to image i
 };
 
 struct Run {
@@ -151,7 +172,9 @@ struct Run {
   std::optional<GridMapping> grid;
   int feature_dim = 0;
   std::optional<int> local_count;  // regions.count = auto resolved
+  std::vector<QueryCrop> q_crops;  // regions.query_crop
   int64_t db_segments_before_filter = 0;
+  std::vector<IouTable> db_iou;  // one per database image (DescribeOptions::iou_tables)
   std::string precomputed_method;
   std::optional<Vocabulary> vocab;
   fs::path built_vocabulary;
@@ -195,6 +218,26 @@ void CheckNames(const std::string& split, const std::vector<std::string>& names,
 }
 
 // ---------------- stage 1: preflight ----------------
+
+// regions.query_crop: every query's gnd box (revisitop) and its original size, read from the image under q_dir.
+std::vector<QueryCrop> QueryCrops(const Dataset& ds) {
+  if (ds.gt.query_boxes.size() != ds.q_images.size())
+    ThrowConfig("regions.query_crop: dataset '{}' has {} query boxes for {} queries (the revisitop gnd's bbx; "
+                "adapter '{}')", ds.name, ds.gt.query_boxes.size(), ds.q_images.size(), ds.adapter);
+  if (ds.q_dir.empty())
+    ThrowInput("regions.query_crop: dataset '{}' ({}) names no q_dir, where the query images give their original size",
+               ds.name, ds.descriptor.string());
+  std::vector<QueryCrop> crops(ds.q_images.size());
+  for (size_t i = 0; i < crops.size(); ++i) {
+    crops[i].box = ds.gt.query_boxes[i];
+    try {
+      crops[i].original = ReadImageSize(ds.q_dir / ds.q_images[i]);
+    } catch (const InputError& e) {
+      ThrowInput("regions.query_crop: dataset '{}', query {}: {}", ds.name, i, e.what());
+    }
+  }
+  return crops;
+}
 
 // Opens the caches, checks image lists, ground truth and grid sizes on the first image of each split: wrong
 // inputs fail now, not after an hour of descriptors. The masks caches are opened only for the sources that
@@ -250,6 +293,10 @@ void Preflight(Run& r, const DatasetContext& ctx) {
   r.db_in = {"database", &ds.db_images, r.db_masks ? &*r.db_masks : nullptr, &*r.db_features, nullptr, r.feature_dim};
   r.q_in = {"query", &ds.q_images, r.q_masks ? &*r.q_masks : nullptr, &*r.q_features, object ? &ds.objects : nullptr,
             r.feature_dim};
+  if (r.cfg.regions.query_crop) {
+    r.q_crops = QueryCrops(ds);
+    r.q_in.crops = &r.q_crops;
+  }
   r.times["open"] = Seconds(t0);
 }
 
@@ -329,6 +376,7 @@ ImageDescription DescribeOne(const SplitInput& in, size_t i, const Dataset& ds, 
     ImageMasks masks;
     masks.image = name;
     if (in.masks) masks = in.masks->Read(name, false, ds.sam_height, ds.sam_width);
+    if (in.crops) masks = CropMasksToBox(masks, (*in.crops)[i].box, (*in.crops)[i].original);
     RegionInput ri = MasksInput(masks, static_cast<int64_t>(i));
     ri.image = name;
     ri.split = in.split;
@@ -353,12 +401,27 @@ ImageDescription DescribeOne(const SplitInput& in, size_t i, const Dataset& ds, 
 // one PCA product per group. The grouping never depends on the thread count.
 constexpr size_t kGroup = 4;
 
-// Computes images [begin, end) and appends them to `out`, writing them as parts into `dir` (if not empty).
+// Computes images [begin, end) and appends them to `out` (and their IoU tables to `tables`, when the describer
+// makes them), writing them as parts into `dir` (if not empty): each descriptor part is preceded by its IoU
+// table part (experiment/iou_tables.h).
 void DescribeImages(const SplitInput& in, const Dataset& ds, const ImageDescriber& d, const fs::path& dir,
                     const std::string& prefix, int threads, int64_t part_bytes, int64_t begin, int64_t end,
-                    SplitDescriptors* out) {
+                    SplitDescriptors* out, std::vector<IouTable>* tables) {
   std::optional<DescriptorPartWriter> writer;
   if (!dir.empty()) writer.emplace(dir, prefix, out->dim, begin, part_bytes);
+  const bool with_tables = d.options().iou_tables;
+  // The pending part (DescriptorPartWriter::FlushIfFull's rule: a part ends at a group boundary once its
+  // rows hold >= part_bytes), so that the tables of a part are written just before it.
+  std::vector<IouTable> pending_tables;
+  int64_t pending_first = begin, pending_rows = 0;
+  auto flush = [&](bool only_if_full) {
+    if (!writer || (only_if_full && pending_rows * out->dim * static_cast<int64_t>(sizeof(float)) < part_bytes)) return;
+    if (with_tables && !pending_tables.empty()) SaveIouTablePart(dir, prefix, pending_first, pending_tables);
+    writer->Flush();
+    pending_first += static_cast<int64_t>(pending_tables.size());
+    pending_tables.clear();
+    pending_rows = 0;
+  };
   Progress progress(fmt::format("{} descriptors", in.split), static_cast<size_t>(end - begin));
   // Groups are aligned to absolute multiples of kGroup (a resumed run groups images as a fresh run does;
   // parts end only at group boundaries), so the PCA products and hence the descriptors are the same.
@@ -389,33 +452,54 @@ void DescribeImages(const SplitInput& in, const Dataset& ds, const ImageDescribe
                     (*in.names)[i], in.masks->path().string(),
                     in.split == "query" ? " and counts as a miss" : " and cannot be retrieved");
           out->Append(r.descriptors.data(), r.num_segments);
+          if (with_tables) {
+            IouTable t = r.iou.value_or(IouTable{});
+            VPR_CHECK(t.size() == r.num_segments, "image '{}': IoU table of {} regions for {} descriptors",
+                      (*in.names)[i], t.size(), r.num_segments);
+            if (tables) tables->push_back(t);
+            if (writer) pending_tables.push_back(std::move(t));
+          }
           if (writer) writer->Add(r.descriptors.data(), r.num_segments);
+          pending_rows += r.num_segments;
           progress.Tick();
         }
-        if (writer) writer->FlushIfFull();
+        flush(/*only_if_full=*/true);
         slot.clear();
       });
-  if (writer) writer->Flush();
+  flush(/*only_if_full=*/false);
   progress.Finish();
 }
 
 // Describes images [begin, end) of a split: complete parts found in `dir` are loaded, and only the gaps between
 // them are computed and written as parts (pieces of a sharded run write parts starting at their ranges, and a
-// later run fills what a failed piece left out).
+// later run fills what a failed piece left out). With IoU tables (the database), a descriptor part counts only
+// together with its table part; `tables` (if not null) receives the tables of the images in order.
 SplitDescriptors DescribeSplit(const SplitInput& in, const Dataset& ds, const ImageDescriber& d, const fs::path& dir,
-                               const std::string& prefix, int threads, int64_t part_bytes, ImageRange range = {}) {
+                               const std::string& prefix, int threads, int64_t part_bytes, ImageRange range = {},
+                               std::vector<IouTable>* tables = nullptr) {
   const int64_t n = static_cast<int64_t>(in.names->size());
   const int64_t end = range.end < 0 ? n : std::min(range.end, n);
+  const bool with_tables = d.options().iou_tables;
+  std::vector<IouTable> own_tables;
+  if (with_tables && !tables) tables = &own_tables;
   SplitDescriptors out;
   out.dim = d.out_dim();
   int64_t next = range.begin, reused = 0;
   while (next < end) {
-    const int64_t loaded = dir.empty() ? next : LoadDescriptorPartsFrom(dir, prefix, out.dim, next, end, n, &out);
+    int64_t loaded = next;
+    if (!dir.empty()) {
+      const int64_t covered = with_tables ? LoadIouTablesFrom(dir, prefix, next, end, n, tables) : end;
+      loaded = LoadDescriptorPartsFrom(dir, prefix, out.dim, next, covered, n, &out);
+      // Descriptors without their tables (or the reverse) are recomputed from the first image lacking either.
+      loaded = std::min(loaded, covered);
+      TruncateImages(&out, loaded - range.begin);
+      if (with_tables) tables->resize(static_cast<size_t>(loaded - range.begin));
+    }
     reused += loaded - next;
     next = loaded;
     if (next >= end) break;
     const int64_t gap_end = dir.empty() ? end : NextPartStart(dir, prefix, next, end);
-    DescribeImages(in, ds, d, dir, prefix, threads, part_bytes, next, gap_end, &out);
+    DescribeImages(in, ds, d, dir, prefix, threads, part_bytes, next, gap_end, &out, with_tables ? tables : nullptr);
     next = gap_end;
   }
   if (reused > 0)
@@ -442,7 +526,7 @@ std::vector<float> SamplePcaTraining(const Run& r, int64_t* n_samples, double* r
   const PipelineConfig& cfg = r.cfg;
   const int64_t n = static_cast<int64_t>(in.names->size());
   DescribeOptions unfiltered = DescribeOptionsOf(r, false);
-  unfiltered.iou_psi = 1.0;  // the fit sees the database before the IoU filter (PipelineConfig::PcaKey)
+  unfiltered.iou_tables = false;  // the fit sees the database before the IoU filter (PipelineConfig::PcaKey)
   const ImageDescriber raw(unfiltered, *r.grid, r.vocab ? &*r.vocab : nullptr, nullptr, r.feature_dim);
   const int dim = raw.out_dim();
   const int64_t total = DatabaseSegments(r, raw);
@@ -603,14 +687,26 @@ void DescribeStage(Run& r) {
     DescribeSplit(r.q_in, r.ds, q, r.key_dir, "q", r.threads, r.opt.part_bytes, r.opt.q_range);
     return;
   }
-  r.db_segments_before_filter = DatabaseSegments(r, db);
   auto t0 = Clock::now();
-  r.out.db = DescribeSplit(r.db_in, r.ds, db, r.key_dir, "db", r.threads, r.opt.part_bytes);
+  r.out.db = DescribeSplit(r.db_in, r.ds, db, r.key_dir, "db", r.threads, r.opt.part_bytes, {}, &r.db_iou);
+  r.db_segments_before_filter = r.out.db.segments();
   r.times["db_descriptors"] = Seconds(t0);
   t0 = Clock::now();
   r.out.q = DescribeSplit(r.q_in, r.ds, q, r.key_dir, "q", r.threads, r.opt.part_bytes);
   r.times["query_descriptors"] = Seconds(t0);
   if (r.out.db.segments() == 0) ThrowInput("dataset '{}': no database image has any segment", r.ds.name);
+}
+
+// ---------------- stage 4b: IoU filter (paper 5.5, database side) ----------------
+
+// The cell's database rows: the unfiltered descriptors (shared by every psi) less the SuperSegments the filter
+// drops, selected by the image's IoU table before the index is built.
+void IouFilterStage(Run& r) {
+  if (r.cfg.regions.source == RegionSourceKind::kPrecomputed || r.cfg.iou_filter.psi >= 1.0) return;
+  const auto t0 = Clock::now();
+  r.out.db = SelectIouKept(r.out.db, r.db_iou, r.cfg.iou_filter.psi);
+  r.times["iou_filter"] = Seconds(t0);
+  if (r.out.db.segments() == 0) ThrowInput("dataset '{}': the IoU filter left no database segment", r.ds.name);
 }
 
 // ---------------- stage 5: search (step 8) ----------------
@@ -625,7 +721,9 @@ void SearchStage(Run& r) {
   SegmentMatches& m = r.out.matches;
   m.rows = r.out.q.segments();
   m.k = k;
-  const std::string match_key = HexKey(r.index->name() + fmt::format(":k{}", k));
+  // The matches depend on the database rows the IoU filter kept (the descriptors do not: they are unfiltered).
+  const std::string iou = r.cfg.iou_filter.psi < 1.0 ? fmt::format(":iou{}", r.cfg.iou_filter.psi) : std::string();
+  const std::string match_key = HexKey(r.index->name() + fmt::format(":k{}", k) + iou);
   const fs::path match_file = r.key_dir.empty() ? fs::path() : r.key_dir / fmt::format("matches-{}.bin", match_key);
   const fs::path match_time = r.key_dir.empty() ? fs::path() : r.key_dir / fmt::format("matches-{}.json", match_key);
   t0 = Clock::now();
@@ -685,6 +783,8 @@ Json RevisitopMetrics(const Run& r) {
   }
   Json out = Json::object();
   out["unretrieved"] = "appended in ascending database index";
+  // revisitop's protocol whatever eval.junk / eval.easy_in_hard say (they apply to `recall`; docs/config.md).
+  out["rules"] = "revisitop: junk removed; hard: easy images removed as junk";
   for (const auto protocol : {revisitop::Protocol::kEasy, revisitop::Protocol::kMedium, revisitop::Protocol::kHard}) {
     const revisitop::ProtocolResult pr = revisitop::Evaluate(full, r.ds.gt.labels, protocol, {1, 5, 10}, r.cfg.eval.recall_at);
     Json pj;
@@ -856,6 +956,7 @@ RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const Datase
   if (opt.until == RunOptions::Until::kPca) return std::move(r.out);
   DescribeStage(r);
   if (opt.until == RunOptions::Until::kDescriptors) return std::move(r.out);
+  IouFilterStage(r);
   SearchStage(r);
   RankStage(r);
   EvaluateStage(r);

@@ -13,8 +13,29 @@
 
 namespace vpr {
 
+// What the filter needs of one image's regions: their areas and the sizes of their pairwise intersections.
+// Stored beside the database descriptors (unfiltered), so that every psi of a sweep filters the same
+// descriptors (experiment/iou_tables.h). Only pairs with a non-empty intersection are listed (a < b, ordered
+// by a then b).
+struct IouPair {
+  int32_t a = 0, b = 0;
+  int64_t inter = 0;
+  bool operator==(const IouPair&) const = default;
+};
+struct IouTable {
+  std::vector<int64_t> area;
+  std::vector<IouPair> pairs;
+  int size() const { return static_cast<int>(area.size()); }
+  bool operator==(const IouTable&) const = default;
+};
+
+// The table of the rows of `masks` (pairs whose first/last non-zero words do not overlap are skipped).
+IouTable MakeIouTable(const RegionSet& masks);
+
 // Kept region indices in ascending index order (so kept descriptors keep their relative order).
 // ConfigError naming iou_filter.psi outside [0, 1].
+std::vector<int> IouFilterKept(const IouTable& table, double psi);
+// The same on the masks themselves: IouFilterKept(MakeIouTable(masks), psi).
 std::vector<int> IouFilterKept(const RegionSet& masks, double psi);
 
 // The SuperSegments of `expansion` (S x S, row s = base masks OR-ed into s) as pixel masks at the SAM

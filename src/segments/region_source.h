@@ -56,6 +56,9 @@ struct RegionOptions {
   uint64_t seed = 42;            // local: sampling seed (per image: DeriveSeed(seed, image index))
   ObjectQuery object_query = ObjectQuery::kSegvlad;
   std::string descriptors;       // precomputed: the HDF5 file of global descriptors
+  // sam: revisitop queries cut to their gnd box (segments/query_crop.h; applied by the pipeline to the query
+  // masks before the source sees them).
+  bool query_crop = false;
   bool operator==(const RegionOptions&) const = default;
   // Whether the source reads each image's SAM masks (local with count auto only counts them, once).
   bool ReadsMasks() const { return source == RegionSourceKind::kSam || source == RegionSourceKind::kObject; }

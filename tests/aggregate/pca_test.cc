@@ -292,6 +292,41 @@ TEST(Pca, TransformPrecisionsAndThreadsAgree) {
   for (int64_t i = 0; i < n; ++i) EXPECT_NEAR(Dot(a.data() + i * k, a.data() + i * k, k), 1.0, 1e-6);
 }
 
+// The IoU filter selects database rows after the PCA (experiment/iou_tables.h): a row projected in a batch of
+// all its image group's rows and the same row projected in the batch of the kept rows only may differ by the
+// GEMM's blocking, and by no more than rounding. The pipeline always projects the full, fixed groups, so its
+// results stay deterministic; this bounds how far they can be from projecting the kept rows alone.
+TEST(Pca, ARowsProjectionDependsOnItsBatchOnlyByRounding) {
+  const int64_t n = 257, d = 192, k = 24;
+  std::vector<float> x = DecayingData(n, d, 40, 11);
+  const std::vector<double> x64(x.begin(), x.end());
+  PcaFitOptions o;
+  o.n_components = k;
+  const PcaModel m = FitPca(x.data(), n, d, o);
+  for (const PcaPrecision precision : {PcaPrecision::kFloat64, PcaPrecision::kFloat32}) {
+    const PcaProjector proj(m, precision, 1);
+    std::vector<float> all(n * k);
+    proj.Apply(x64.data(), n, all.data(), true);
+    // Every third row, as one smaller batch.
+    std::vector<int64_t> rows;
+    for (int64_t i = 0; i < n; i += 3) rows.push_back(i);
+    std::vector<double> sub;
+    for (int64_t i : rows) sub.insert(sub.end(), x64.begin() + i * d, x64.begin() + (i + 1) * d);
+    std::vector<float> part(rows.size() * k);
+    proj.Apply(sub.data(), static_cast<int64_t>(rows.size()), part.data(), true);
+    double worst = 0;
+    for (size_t r = 0; r < rows.size(); ++r)
+      for (int64_t j = 0; j < k; ++j)
+        worst = std::max(worst, std::abs(double{part[r * k + j]} - all[rows[r] * k + j]));
+    // float64 (the default): 1e-6; float32 (sgemm blocking on float32 inputs): within its own 1e-5 tolerance.
+    EXPECT_LE(worst, precision == PcaPrecision::kFloat64 ? 1e-6 : 1e-5) << EnumName(precision);
+    // Projecting the same batch twice is bit-identical (the pipeline's groups are fixed).
+    std::vector<float> again(n * k);
+    proj.Apply(x64.data(), n, again.data(), true);
+    EXPECT_EQ(again, all);
+  }
+}
+
 // ---------------------------------------------------------------------------------------------------------
 // Parity with the reference (sklearn 1.2 PCA(32, whiten=True, svd_solver="arpack") on vlad/oK/db).
 

@@ -17,8 +17,9 @@ TEST(PipelineConfig, DefaultsAreTheReleasedCode) {
             "dinov2_vitg14|regions=sam|order=3|small=code|agg=vlad-hard|vocab=domain|iou=1|"
             "pca=1024:w:fit:s42:m50000:auto:q10:o-1:x8000:float64|index=flat:k200|rank=simw:global:50:numpy|top=10|"
             "recall=auto:1,5,10|junk=remove:easy-miss");
+  // The descriptor key leaves the IoU filter out (the database is stored unfiltered).
   EXPECT_EQ(c.DescriptorKey(),
-            "dinov2_vitg14|regions=sam|order=3|small=code|agg=vlad-hard|vocab=domain|iou=1|"
+            "dinov2_vitg14|regions=sam|order=3|small=code|agg=vlad-hard|vocab=domain|"
             "pca=1024:w:fit:s42:m50000:auto:q10:o-1:x8000:float64");
   EXPECT_EQ(c.PcaKey(), "dinov2_vitg14|regions=sam|order=3|small=code|agg=vlad-hard|vocab=domain|"
                         "pcafit=1024:w:fit:s42:m50000:auto:q10:o-1:x8000");
@@ -27,7 +28,7 @@ TEST(PipelineConfig, DefaultsAreTheReleasedCode) {
 
 // Configurations touching every field (and the variants' dependent fields).
 std::vector<PipelineConfig> Cases() {
-  std::vector<PipelineConfig> cases(13);
+  std::vector<PipelineConfig> cases(15);
   cases[1].regions.order = 0;
   cases[1].pca.enabled = false;
   cases[1].ranking.method = RankMethod::kMaxSeg;
@@ -82,6 +83,11 @@ std::vector<PipelineConfig> Cases() {
   cases[11].vocabulary_options.seed = 3;
   cases[12] = PipelineConfig::Defaults(RegionSourceKind::kPrecomputed);
   cases[12].regions.descriptors = "salad.h5";
+  cases[13].regions.query_crop = true;
+  cases[13].iou_filter.psi = 0.4;
+  cases[14].aggregation.method = Aggregation::kSap;
+  cases[14].aggregation.nearest_grid = true;
+  cases[14].regions.order = 1;
   return cases;
 }
 
@@ -208,6 +214,30 @@ TEST(PipelineConfig, KeysSeparateDescriptorsFromRetrieval) {
   p.pca.precision = PcaPrecision::kFloat32;
   EXPECT_EQ(a.PcaKey(), p.PcaKey());
   EXPECT_NE(a.DescriptorKey(), p.DescriptorKey());
+  // The IoU filter selects database rows after describing: psi changes the cell, not the descriptors.
+  PipelineConfig i = a;
+  i.iou_filter.psi = 0.4;
+  EXPECT_EQ(a.DescriptorKey(), i.DescriptorKey());
+  EXPECT_EQ(a.PcaKey(), i.PcaKey());
+  EXPECT_NE(a.CanonicalString(), i.CanonicalString());
+  // The query crop and SAP's nearest grid rule change the descriptors.
+  PipelineConfig q = a;
+  q.regions.query_crop = true;
+  EXPECT_NE(a.DescriptorKey(), q.DescriptorKey());
+  EXPECT_NE(q.CanonicalString().find("regions=sam:crop|"), std::string::npos) << q.CanonicalString();
+  PipelineConfig n = a, sap = a;
+  sap.aggregation.method = Aggregation::kSap;
+  n.aggregation.method = Aggregation::kSap;
+  n.aggregation.nearest_grid = true;
+  EXPECT_NE(sap.DescriptorKey(), n.DescriptorKey());
+  EXPECT_NE(n.CanonicalString().find("agg=sap:nearest|"), std::string::npos) << n.CanonicalString();
+  // Options that need another source or aggregation are refused.
+  PipelineConfig bad = PipelineConfig::Defaults(RegionSourceKind::kPatches);
+  bad.regions.query_crop = true;
+  EXPECT_THROW_WITH(bad.Check(), "regions.query_crop", "regions.source = sam");
+  PipelineConfig bad2 = a;
+  bad2.aggregation.nearest_grid = true;
+  EXPECT_THROW_WITH(bad2.Check(), "aggregation_options.nearest_grid", "aggregation = sap");
 }
 
 TEST(PipelineConfig, HelpShowsTheStructDefaults) {

@@ -80,6 +80,63 @@ TEST_P(LayoutEndToEnd, RunsByNameWithADataRoot) {
   }
 }
 
+// regions.query_crop on ROxford's layout: the layout's gnd gives every query the box x 10..110, y 20..220; the
+// query images are 1000x800 JPEG headers, so on the 320x240 masks the box keeps columns 3..34 and rows 6..65
+// (pixel centres inside the box). Query masks that miss that window are dropped, the others clipped to it.
+TEST(QueryCrop, ROxfordLayoutEndToEnd) {
+  const fs::path root = test::TempDir();
+  const test::Layout layout = test::WriteLayout("roxford5k", root, 4, 4);
+  const DatasetContext ctx = MakeDatasetContext(root, DefaultDescriptorsDir(), root / "vocab");
+  const Dataset ds = LoadDataset(YAML::Node("roxford5k"), ctx);
+  const CacheFiles& files = ds.Caches("dinov2_vitg14");
+  WriteCaches(ds, ds.db_images, files.db_masks, files.db_features, 1);
+  WriteCaches(ds, ds.q_images, files.q_masks, files.q_features, 2);
+  for (const auto& q : ds.q_images) test::WriteJpegHeader(ds.q_dir / q, 1000, 800);
+  PipelineConfig cfg;
+  cfg.vocabulary = "map";
+  std::vector<float> centres(32 * kDim);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-0.3f, 0.3f);
+  for (auto& c : centres) c = u(rng);
+  SaveTorchTensor(ResolveVocabulary(ds, cfg.vocabulary, cfg.backbone, ctx), {32, kDim}, centres, "c_centers");
+  cfg.regions.order = 0;
+  cfg.pca.enabled = false;
+  cfg.regions.query_crop = true;
+  // Expected per query: the masks with a pixel in the window.
+  const MaskCache qm(files.q_masks);
+  std::vector<int64_t> expected{0};
+  for (const auto& q : ds.q_images) {
+    const ImageMasks m = qm.Read(q);
+    int64_t kept = 0;
+    for (size_t s = 0; s < m.count(); ++s) {
+      bool any = false;
+      for (int r = 6; r <= 65 && !any; ++r)
+        for (int c = 3; c <= 34 && !any; ++c) any = m.mask(s)[r * m.width + c] != 0;
+      kept += any;
+    }
+    expected.push_back(expected.back() + kept);
+  }
+  const RunOutput out = RunPipeline(ds, cfg, ctx, RunOptions{});
+  EXPECT_EQ(out.q.offsets, expected);
+  EXPECT_LT(out.q.segments(), 5 * static_cast<int64_t>(ds.q_images.size()));  // the random masks do not all fit
+  EXPECT_EQ(out.db.segments(), 5 * static_cast<int64_t>(ds.db_images.size()));  // database side untouched
+  EXPECT_NE(out.result["config"].get<std::string>().find("regions=sam:crop|"), std::string::npos);
+  EXPECT_EQ(out.result["options"]["regions"]["query_crop"], true);
+  // A query image that is not there is a named error.
+  const std::string gone = (ds.q_dir / ds.q_images[1]).string();
+  fs::remove(gone);
+  EXPECT_THROW_WITH(RunPipeline(ds, cfg, ctx, RunOptions{}), "regions.query_crop", "query 1", gone.c_str(),
+                    "does not exist");
+  // Datasets without query boxes refuse the option.
+  const test::Layout a = test::WriteLayout("amstertime", root, 4, 4);
+  const Dataset am = LoadDataset(YAML::Node("amstertime"), ctx);
+  WriteCaches(am, am.db_images, am.Caches("dinov2_vitg14").db_masks, am.Caches("dinov2_vitg14").db_features, 1);
+  WriteCaches(am, am.q_images, am.Caches("dinov2_vitg14").q_masks, am.Caches("dinov2_vitg14").q_features, 2);
+  cfg.vocabulary = am.domain_vocabulary.empty() ? "map" : "domain";
+  SaveTorchTensor(ResolveVocabulary(am, cfg.vocabulary, cfg.backbone, ctx), {32, kDim}, centres, "c_centers");
+  EXPECT_THROW_WITH(RunPipeline(am, cfg, ctx, RunOptions{}), "regions.query_crop", "0 query boxes");
+}
+
 INSTANTIATE_TEST_SUITE_P(AllDatasets, LayoutEndToEnd, ::testing::ValuesIn(test::LayoutDatasets()),
                          [](const auto& info) {
                            std::string s = info.param;

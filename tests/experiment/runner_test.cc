@@ -70,9 +70,10 @@ bool KnowsKey(const std::string& key) {
   return false;
 }
 
-// psi filters the database side after the descriptors: five psi values, one descriptor computation.
+// psi filters the database side after the descriptors: five psi values, one descriptor computation (the
+// database is stored unfiltered with its IoU tables; each cell selects its kept rows before the index).
 TEST(ExperimentRunner, IouPsiSweepComputesDescriptorsOnce) {
-  if (!KnowsKey("iou_filter.psi")) GTEST_SKIP() << "iou_filter.psi is not a configuration key yet (issue 6)";
+  ASSERT_TRUE(KnowsKey("iou_filter.psi"));
   const fs::path exp = WriteExperiment(R"(
 datasets: [amstertime]
 methods: [{name: SegVLAD}]
@@ -80,20 +81,48 @@ sweep: {iou_filter.psi: [0.2, 0.4, 0.6, 0.8, 1.0]}
 )");
   const fs::path out = Sub("out");
   const ExperimentPlan plan = PlanExperiment(exp, Options(out));
-  if (!plan.unavailable.empty()) GTEST_SKIP() << "IoU filtering is not wired yet: " << plan.unavailable[0].reason;
+  ASSERT_TRUE(plan.unavailable.empty()) << plan.unavailable[0].reason;
   ASSERT_EQ(plan.cells.size(), 5u);
-  // The runner shares whatever the descriptor key shares; today the IoU filter runs inside the describer and
-  // psi is part of PipelineConfig::DescriptorKey(), so each psi has its own descriptors (left to do, issue 7).
-  if (plan.cells[0].cell.descriptor_key != plan.cells[1].cell.descriptor_key)
-    GTEST_SKIP() << "iou_filter.psi is part of the descriptor key: " << plan.cells[0].cell.descriptor_key;
-  for (const auto& c : plan.cells) EXPECT_EQ(c.group, plan.cells[0].group) << c.cell.label;
+  for (const auto& c : plan.cells) {
+    EXPECT_EQ(c.cell.descriptor_key, plan.cells[0].cell.descriptor_key) << c.cell.label;
+    EXPECT_EQ(c.group, plan.cells[0].group) << c.cell.label;
+    EXPECT_EQ(c.dirs.descriptors, plan.cells[0].dirs.descriptors) << c.cell.label;
+  }
+  EXPECT_NE(plan.cells[0].run_id, plan.cells[1].run_id);  // psi is still part of the cell's identity
   const ExperimentRunSummary s = RunExperiment(plan, Options(out));
   EXPECT_EQ(s.computed, 5u);
   EXPECT_EQ(DescriptorDirs(plan.work_dir, "amstertime"), 1u);
   const auto db = plan.cells[0].dirs.descriptors;
-  EXPECT_TRUE(fs::exists(db));
-  // Database segments fall as psi falls (more SuperSegments filtered).
-  EXPECT_LE(s.results[0]["segments"]["database"].get<int64_t>(), s.results[4]["segments"]["database"].get<int64_t>());
+  ASSERT_TRUE(fs::exists(db));
+  // One descriptor computation: one db part chain with its IoU table parts; one match file per psi.
+  size_t db_parts = 0, extra_parts = 0, matches = 0;
+  for (const auto& e : fs::directory_iterator(db)) {
+    const std::string f = e.path().filename().string();
+    if (f.rfind("db-extra-", 0) == 0) {
+      ++extra_parts;
+    } else if (f.rfind("db-", 0) == 0) {
+      ++db_parts;
+    }
+    if (f.rfind("matches-", 0) == 0 && e.path().extension() == ".bin") ++matches;
+  }
+  EXPECT_GE(db_parts, 1u);
+  EXPECT_EQ(extra_parts, db_parts);
+  EXPECT_EQ(matches, 5u);
+  // No descriptor or table part was written after the first cell's result: the later cells computed none.
+  auto first_result = fs::last_write_time(plan.cells[0].result_file);
+  for (const auto& c : plan.cells) first_result = std::min(first_result, fs::last_write_time(c.result_file));
+  for (const auto& e : fs::directory_iterator(db)) {
+    if (e.path().filename().string().rfind("db-", 0) == 0) {
+      EXPECT_LE(fs::last_write_time(e.path()), first_result) << e.path();
+    }
+  }
+  // Database segments fall as psi falls (more SuperSegments filtered); psi 1 keeps all of them.
+  for (size_t i = 0; i + 1 < s.results.size(); ++i)
+    EXPECT_LE(s.results[i]["segments"]["database"].get<int64_t>(), s.results[i + 1]["segments"]["database"].get<int64_t>());
+  EXPECT_LT(s.results[0]["segments"]["database"].get<int64_t>(), s.results[4]["segments"]["database"].get<int64_t>());
+  EXPECT_EQ(s.results[4]["segments"]["database"], s.results[4]["segments"]["database_before_iou_filter"]);
+  for (const auto& r : s.results)
+    EXPECT_EQ(r["segments"]["database_before_iou_filter"], s.results[4]["segments"]["database"]);
 }
 
 // An evaluation/ranking sweep shares descriptors and matches; a rerun computes nothing; --jobs 2 (two forked

@@ -7,9 +7,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "datasets/dataset.h"
+#include "aggregate/pooling.h"
 #include "experiment/pipeline.h"
+#include "segments/grid_nearest.h"
+#include "segments/region_source.h"
 #include "synth/synth.h"
 #include "synth/variants.h"
 #include "test_support.h"
@@ -149,6 +153,56 @@ TEST_F(Variants, IouFilterKeepsEverythingAtOneAndFewerBelow) {
   EXPECT_EQ(some.result["segments"]["database_before_iou_filter"], all.db.segments());
   EXPECT_LT(some.result["storage_bytes"].get<int64_t>(), all.result["storage_bytes"].get<int64_t>());
   EXPECT_TRUE(some.result.contains("retrieval_ms_per_query"));
+}
+
+// aggregation_options.nearest_grid: SAP over the nearest-resized masks (the paper's rule), checked against the
+// kernels by hand: per database image the SuperSegments with a patch, each the L2-normalised mean of the
+// normalised features on its nearest-rule grid row.
+TEST_F(Variants, SapNearestGridRuleFollowsTheKernel) {
+  const Dataset ds = Load();
+  PipelineConfig c = Base();
+  c.aggregation.method = Aggregation::kSap;
+  c.regions.order = 0;
+  c.pca.enabled = false;
+  const RunOutput any = Run(c, ds);
+  c.aggregation.nearest_grid = true;
+  const RunOutput out = Run(c, ds);
+  ExpectSane(out, c);
+  EXPECT_NE(out.result["config"].get<std::string>().find("agg=sap:nearest|"), std::string::npos);
+  EXPECT_EQ(out.result["options"]["aggregation_options"]["nearest_grid"], true);
+  const CacheFiles& files = ds.Caches(c.backbone);
+  const MaskCache masks(files.db_masks);
+  const FeatureCache feats(files.db_features);
+  const GridMapping grid(ds.image_width, ds.image_height, ds.sam_width, ds.sam_height);
+  int64_t total = 0;
+  bool differs = false;
+  for (size_t i = 0; i < ds.db_images.size(); ++i) {
+    const ImageMasks m = masks.Read(ds.db_images[i], false, ds.sam_height, ds.sam_width);
+    const FeatureGrid g = feats.Read(ds.db_images[i], grid.grid_h(), grid.grid_w(), out.db.dim);
+    const RegionSet M = MasksToGridNearest(m, g.h, g.w);
+    std::vector<int> rows;
+    for (int s = 0; s < M.rows(); ++s)
+      if (M.RowCount(s) > 0) rows.push_back(s);
+    const std::vector<double> pooled = SegmentAveragePool(NormalizedPatchFeatures(g), g.dim, SelectRows(M, rows));
+    ASSERT_EQ(out.db.offsets[i + 1] - out.db.offsets[i], static_cast<int64_t>(rows.size())) << ds.db_images[i];
+    for (size_t r = 0; r < rows.size(); ++r) {
+      double n2 = 0;
+      for (int d = 0; d < g.dim; ++d) n2 += pooled[r * g.dim + d] * pooled[r * g.dim + d];
+      for (int d = 0; d < g.dim; ++d) {
+        const float got = out.db.data[(out.db.offsets[i] + r) * g.dim + d];
+        EXPECT_NEAR(got, pooled[r * g.dim + d] / std::sqrt(n2), 1e-6) << ds.db_images[i] << " row " << r;
+        if (out.db.offsets[i + 1] - out.db.offsets[i] == any.db.offsets[i + 1] - any.db.offsets[i])
+          differs = differs || got != any.db.data[(any.db.offsets[i] + r) * g.dim + d];
+      }
+    }
+    total += static_cast<int64_t>(rows.size());
+  }
+  EXPECT_EQ(out.db.segments(), total);
+  EXPECT_TRUE(differs);  // the two grid rules give other regions, hence other descriptors
+  // Only with sap on sam.
+  PipelineConfig bad = c;
+  bad.aggregation.method = Aggregation::kGem;
+  EXPECT_THROW_WITH(Run(bad, ds), "aggregation_options.nearest_grid");
 }
 
 // Table 4's four methods on object queries: one object per query (a box in the middle of the query image).

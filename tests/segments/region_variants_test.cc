@@ -2,6 +2,8 @@
 // (table 4) and the IoU filter of database SuperSegments (section 5.5).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <numeric>
 #include <random>
 #include <set>
 
@@ -10,6 +12,7 @@
 #include "segments/local.h"
 #include "segments/object.h"
 #include "segments/patches.h"
+#include "segments/query_crop.h"
 #include "test_support.h"
 
 namespace vpr {
@@ -106,6 +109,86 @@ TEST(IouFilter, HandChecked) {
   EXPECT_EQ(IouFilterKept(M, 0.3), (std::vector<int>{0, 2}));
   EXPECT_EQ(IouFilterKept(M, 0.0), (std::vector<int>{0, 2}));  // disjoint (IoU 0) is never "> 0"
   EXPECT_THROW_WITH(IouFilterKept(M, 1.5), "iou_filter.psi = 1.5");
+}
+
+TEST(IouFilter, TableHoldsAreasAndNonEmptyIntersections) {
+  const RegionSet M = Rows(9, {{0, 1, 2, 3}, {0, 1, 2}, {6, 7}, {2, 3, 4, 5}, {0, 1, 2}});
+  const IouTable t = MakeIouTable(M);
+  EXPECT_EQ(t.area, (std::vector<int64_t>{4, 3, 2, 4, 3}));
+  // 2 = {6, 7} meets nothing; 1 and 3 share pixel 2, and so do 3 and 4.
+  EXPECT_EQ(t.pairs, (std::vector<IouPair>{{0, 1, 3}, {0, 3, 2}, {0, 4, 3}, {1, 3, 1}, {1, 4, 3}, {3, 4, 1}}));
+  for (double psi : {0.0, 0.3, 0.5, 0.8, 1.0}) EXPECT_EQ(IouFilterKept(t, psi), IouFilterKept(M, psi)) << psi;
+  EXPECT_THROW_WITH(IouFilterKept(t, -0.1), "iou_filter.psi = -0.1");
+}
+
+// The table (word-range pruning, sparse pairs) against plain per-pixel counting and a naive filter, on random
+// rectangles of a 24x20 picture (480 pixels = 8 words a row, so most pairs are pruned).
+TEST(IouFilter, TableAndFilterAgreeWithNaiveOnRandomRectangles) {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 20; ++trial) {
+    const int W = 24, H = 20, S = 2 + static_cast<int>(rng() % 40);
+    RegionSet M(S, W * H);
+    for (int s = 0; s < S; ++s) {
+      const int x0 = static_cast<int>(rng() % W), y0 = static_cast<int>(rng() % H);
+      const int x1 = x0 + static_cast<int>(rng() % (W - x0)), y1 = y0 + static_cast<int>(rng() % (H - y0));
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) M.Set(s, y * W + x);
+    }
+    std::vector<std::vector<int64_t>> inter(S, std::vector<int64_t>(S, 0));
+    for (int a = 0; a < S; ++a)
+      for (int b = 0; b < S; ++b)
+        for (int p = 0; p < W * H; ++p) inter[a][b] += M.Get(a, p) && M.Get(b, p);
+    const IouTable t = MakeIouTable(M);
+    std::vector<IouPair> expected;
+    for (int a = 0; a < S; ++a)
+      for (int b = a + 1; b < S; ++b)
+        if (inter[a][b] > 0) expected.push_back({a, b, inter[a][b]});
+    ASSERT_EQ(t.pairs, expected) << trial;
+    for (double psi : {0.0, 0.1, 0.5, 0.9, 1.0}) {
+      // Naive: by area descending, index order on ties; IoU as a division.
+      std::vector<int> order(S);
+      std::iota(order.begin(), order.end(), 0);
+      std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return inter[a][a] > inter[b][b]; });
+      std::vector<int> kept;
+      for (int s : order) {
+        bool drop = false;
+        for (int k : kept) drop = drop || double(inter[s][k]) / double(inter[s][s] + inter[k][k] - inter[s][k]) > psi;
+        if (!drop) kept.push_back(s);
+      }
+      std::sort(kept.begin(), kept.end());
+      EXPECT_EQ(IouFilterKept(t, psi), kept) << "trial " << trial << " psi " << psi;
+    }
+  }
+}
+
+// regions.query_crop by hand: 4x4 masks of an 8x8 original image; box x, y in [2, 5]. Mask pixel c covers
+// original [2c, 2c + 2) with centre 2c + 1 = 1, 3, 5, 7: columns and rows 1 and 2 are inside.
+TEST(QueryCrop, ClipsEachMaskToTheScaledBoxAndDropsEmptyOnes) {
+  ImageMasks m;
+  m.image = "q.jpg";
+  m.height = m.width = 4;
+  m.keys = {"full", "corner", "far", "inside"};
+  m.bits.assign(4 * 16, 0);
+  for (int p = 0; p < 16; ++p) m.bits[p] = 1;  // "full"
+  m.bits[16 + 0] = 1;                          // "corner": pixel (0, 0), outside
+  m.bits[32 + 15] = 1;                         // "far": pixel (3, 3), outside
+  m.bits[48 + 2 * 4 + 1] = 1;                  // "inside": pixel (2, 1)
+  const ImageMasks c = CropMasksToBox(m, {2, 2, 5, 5}, ImageSize{8, 8});
+  EXPECT_EQ(c.keys, (std::vector<std::string>{"full", "inside"}));
+  ASSERT_EQ(c.bits.size(), 32u);
+  std::vector<uint8_t> full(16, 0);
+  for (int p : {5, 6, 9, 10}) full[p] = 1;  // rows 1-2, columns 1-2
+  EXPECT_EQ(std::vector<uint8_t>(c.bits.begin(), c.bits.begin() + 16), full);
+  std::vector<uint8_t> inside(16, 0);
+  inside[9] = 1;
+  EXPECT_EQ(std::vector<uint8_t>(c.bits.begin() + 16, c.bits.end()), inside);
+  // The scale is per axis: a 16x8 original halves the box's columns (centres 2, 6, 10, 14 in x).
+  const ImageMasks wide = CropMasksToBox(m, {0, 0, 3, 7}, ImageSize{16, 8});
+  EXPECT_EQ(wide.keys, (std::vector<std::string>{"full", "corner"}));
+  EXPECT_EQ(std::count(wide.bits.begin(), wide.bits.begin() + 16, 1), 4);  // column 0, every row
+  // The whole image as the box changes nothing.
+  EXPECT_EQ(CropMasksToBox(m, {0, 0, 8, 8}, ImageSize{8, 8}).bits, m.bits);
+  EXPECT_THROW_WITH(CropMasksToBox(m, {5, 2, 2, 5}, ImageSize{8, 8}), "q.jpg", "is not a box");
 }
 
 ImageMasks TwoMasks() {

@@ -56,8 +56,8 @@ demo: harness
 	  img=$$(ls $(DEMO_Q)/stand-in-worlds/world-*/images/queries | sed -n 9p); \
 	  $(VPRBENCH) -q show --segments "$$img" --dataset "$$ds" --order 0..3 --out $(DEMO_Q)/pictures > $(DEMO_Q)/pictures.txt
 	@echo "demo: HTML page:            $(DEMO_Q)/report/quickstart.html"
-	@for p in $(DEMO_Q)/report/gallery/*-best-1.png $(DEMO_Q)/report/gallery/*-worst-1.png; do \
-	  echo "demo: query picture:        $$p"; done
+	@for p in $(DEMO_Q)/report/gallery/*-best-2.png $(DEMO_Q)/report/gallery/*-worst-1.png; do \
+	  [ -f "$$p" ] && echo "demo: query picture:        $$p"; done; true
 	@echo "demo: SuperSegment picture: $$(cat $(DEMO_Q)/pictures.txt)"
 
 # Every paper experiment whose data is under $$VPRBENCH_DATA (or DATA_ROOT=...); the others are listed as

@@ -21,6 +21,7 @@ inline const cv::Scalar kPlaceholderColour{128, 128, 128};
 inline const cv::Scalar kBackground{255, 255, 255};
 inline const cv::Scalar kTextColour{20, 20, 20};
 inline constexpr int kFrameThickness = 6;
+inline constexpr double kOverlayAlpha = 0.55;  // opacity of the matched-segment overlays
 
 // The i-th of a palette of distinct colours for matched pairs and SuperSegment orders (cycles).
 cv::Scalar PairColour(int i);

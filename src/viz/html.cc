@@ -46,6 +46,7 @@ table.results{border-collapse:collapse;margin:8px 0}table.results td,table.resul
 table.results caption{caption-side:top;text-align:left;font-style:italic;padding:4px 0}
 tr.section th,tr.section td{border-top:3px double #666}
 figure{margin:12px 0}figure img{max-width:100%;border:1px solid #ddd}figcaption{font-size:.9em;color:#555}
+figure.plot{display:inline-block;width:48%;margin-right:1%;vertical-align:top}
 .note{color:#555;font-size:.9em})";
 
 std::string Figure(std::string_view png, const std::string& caption, const std::string& cls) {
@@ -64,7 +65,9 @@ std::string RenderHtml(const HtmlReport& r) {
     out += "<p class=\"standin\" id=\"stand-in\">Stand-in results: these numbers come from seeded synthetic "
            "stand-in worlds, not from the real datasets. They test the pipeline; they are not reproductions.</p>\n";
   out += "<h2>Tables</h2>\n";
-  for (const auto& t : r.tables) out += report::ToHtml(t, {});
+  report::WriteOptions wo;
+  wo.bold_best = true;  // as the Markdown report marks them
+  for (const auto& t : r.tables) out += report::ToHtml(t, wo);
   if (!r.plots.empty()) out += "<h2>Plots</h2>\n";
   for (const auto& p : r.plots) {
     if (p.extension() != ".png" || !fs::exists(p)) continue;

@@ -61,7 +61,7 @@ cv::Mat TileWithTitle(const Tile& t, int height, int title_lines, cv::Point* ima
 
 cv::Mat RenderTileImage(const Tile& t, int height) {
   cv::Mat img = ScaleToHeight(t.image, height);
-  for (const auto& o : t.overlays) OverlayMask(img, o.mask, o.colour);
+  for (const auto& o : t.overlays) OverlayMask(img, o.mask, o.colour, kOverlayAlpha, 2);
   for (const auto& o : t.overlays) {
     if (o.label.empty()) continue;
     const cv::Point c = MaskCentre(o.mask, img.size());
@@ -229,6 +229,28 @@ bool IsPositive(const Dataset& ds, int64_t q, int64_t d) {
   return std::binary_search(p.begin(), p.end(), d);
 }
 
+// The query and one database image with their best matched SuperSegments tinted in pair colours.
+PairRow MatchedPairRow(const RecomputedRun& run, int64_t q, int64_t d, const Tile& query, const Tile& db,
+                       const std::vector<cv::Mat>& qmasks, const std::vector<cv::Mat>& dmasks, const ShowOptions& o) {
+  PairRow row;
+  row.query = query;
+  row.query.title = {"query"};
+  row.db = db;
+  row.db.title = {db.title.at(0)};
+  const std::vector<MatchedPair> pairs = MatchedPairs(run, q, d, static_cast<size_t>(o.pairs));
+  for (size_t j = 0; j < pairs.size(); ++j) {
+    const MatchedPair& p = pairs[j];
+    if (p.query_segment >= static_cast<int>(qmasks.size()) || p.db_segment >= static_cast<int>(dmasks.size())) continue;
+    const cv::Scalar c = PairColour(static_cast<int>(j));
+    row.query.overlays.push_back({qmasks[p.query_segment], c, ""});
+    row.db.overlays.push_back({dmasks[p.db_segment], c, fmt::format("{:.2f}", p.similarity)});
+    row.lines.emplace_back(fmt::format("query segment {} <-> db segment {}: similarity {:.3f}", p.query_segment,
+                                       p.db_segment, p.similarity), c * 0.7);
+  }
+  if (row.lines.empty()) row.lines.emplace_back("no query segment retrieved this image among its top matches", kTextColour);
+  return row;
+}
+
 }  // namespace
 
 Picture QueryPictureOf(const RecomputedRun& run, int64_t q, const ShowOptions& o) {
@@ -263,22 +285,7 @@ Picture QueryPictureOf(const RecomputedRun& run, int64_t q, const ShowOptions& o
     const std::vector<cv::Mat> qmasks = masks.Of(run, true, qname);
     for (size_t i = 0; i < spec.ranked.size() && static_cast<int>(i) < o.pair_images; ++i) {
       const std::vector<cv::Mat> dmasks = masks.Of(run, false, ds.db_images[ranked[i]]);
-      PairRow row;
-      row.query = spec.query;
-      row.query.title = {"query"};
-      row.db = spec.ranked[i];
-      row.db.title = {spec.ranked[i].title[0]};
-      const std::vector<MatchedPair> pairs = MatchedPairs(run, q, ranked[i], static_cast<size_t>(o.pairs));
-      for (size_t j = 0; j < pairs.size(); ++j) {
-        const MatchedPair& p = pairs[j];
-        if (p.query_segment >= static_cast<int>(qmasks.size()) || p.db_segment >= static_cast<int>(dmasks.size())) continue;
-        const cv::Scalar c = PairColour(static_cast<int>(j));
-        row.query.overlays.push_back({qmasks[p.query_segment], c, ""});
-        row.db.overlays.push_back({dmasks[p.db_segment], c, fmt::format("{:.2f}", p.similarity)});
-        row.lines.emplace_back(fmt::format("query segment {} <-> db segment {}: similarity {:.3f}", p.query_segment,
-                                           p.db_segment, p.similarity), c * 0.7);
-      }
-      if (row.lines.empty()) row.lines.emplace_back("no query segment retrieved this image among its top matches", kTextColour);
+      PairRow row = MatchedPairRow(run, q, ranked[i], spec.query, spec.ranked[i], qmasks, dmasks, o);
       spec.pairs.push_back(std::move(row));
     }
     spec.notes.push_back(fmt::format("SuperSegments of order {}; pairs recomputed from the caches (best {} per image, "

@@ -117,7 +117,8 @@ TEST(Draw, QueryPictureFramesEachRankedTileByItsVerdict) {
   // Overlay where the mask is (away from its contour and from the label in the middle), none elsewhere.
   const cv::Vec3b blended = Px(pic.image, d.x + 12, d.y + 12);
   const cv::Scalar c = PairColour(0);
-  for (int k = 0; k < 3; ++k) EXPECT_NEAR(blended[k], 0.55 * 90 + 0.45 * c[k], 1.0) << "channel " << k;
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(blended[k], (1 - kOverlayAlpha) * 90 + kOverlayAlpha * c[k], 1.0) << "channel " << k;
   EXPECT_EQ(Px(pic.image, d.x + 70, d.y + 50), Bgr(kGrey));
   EXPECT_EQ(Px(pic.image, d.x + 2, d.y + 2), Bgr(kPositiveColour));
 }

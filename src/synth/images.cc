@@ -1,5 +1,8 @@
 #include "synth/images.h"
 
+#include <fmt/format.h>
+#include <unistd.h>
+
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
@@ -74,7 +77,8 @@ size_t WriteViewImages(const World& world, const fs::path& out_dir, int threads)
   ParallelFor(jobs.size(), ResolveThreads(threads), [&](size_t i, int) {
     std::vector<uint8_t> px = RenderViewBgr(world, *jobs[i].first);
     const cv::Mat img(world.opts.height, world.opts.width, CV_8UC3, px.data());
-    const fs::path tmp = jobs[i].second.string() + ".partial.jpg";
+    // Per process: two processes may complete the pictures of one shared stand-in world at the same time.
+    const fs::path tmp = fmt::format("{}.{}.partial.jpg", jobs[i].second.string(), ::getpid());
     if (!cv::imwrite(tmp.string(), img, {cv::IMWRITE_JPEG_QUALITY, 90}))
       Throw("synth: cannot write the image '{}'", tmp.string());
     fs::rename(tmp, jobs[i].second);

@@ -53,6 +53,10 @@ RecomputedRun Recompute(const fs::path& result_file, const RecomputeOptions& o) 
   RecomputedRun run;
   run.result_file = result_file;
   run.result = report::LoadResult(result_file).json;
+  for (const char* key : {"predictions", "first_hit"})
+    if (!run.result.contains(key) || !run.result[key].is_array())
+      ThrowInput("show: result '{}' has no '{}' array (pictures need the ranked images of every query); re-run it with "
+                 "this vprbench", result_file.string(), key);
   run.label = run.result.contains("label") && run.result["label"].is_string() ? run.result["label"].get<std::string>()
                                                                                 : result_file.stem().string();
   run.dataset = ResultDataset(run.result, o);

@@ -1,3 +1,4 @@
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <map>
@@ -18,6 +19,9 @@ std::vector<Command> AllCommands() {
 
 int main(int argc, char** argv) {
   vpr::KeepFreedMemory();
+  // Over the file size limit (ulimit -f), a write fails with EFBIG and gets a clear error naming the file,
+  // instead of the process dying of SIGXFSZ.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"vprbench: reproduce SegVLAD (Revisit Anything, ECCV 2024) from its original cache files"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "vprbench " VPRBENCH_VERSION);  // the CMake project version

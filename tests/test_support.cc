@@ -37,9 +37,11 @@ namespace {
 
 nlohmann::json Comparable(const fs::path& file) {
   nlohmann::json j = nlohmann::json::parse(ReadFile(file));
-  for (const char* k : {"time_s", "retrieval_ms_per_query", "created_utc", "threads"}) j.erase(k);
+  for (const char* k : {"time_s", "retrieval_ms_per_query", "created_utc", "threads", "seal"}) j.erase(k);
   if (j.contains("pca") && j["pca"].is_object())
     for (const char* k : {"sample_seconds", "fit_seconds", "path", "reused"}) j["pca"].erase(k);
+  if (j.contains("vocabulary") && j["vocabulary"].is_object())
+    for (const char* k : {"path", "build"}) j["vocabulary"].erase(k);  // where it is kept, and whether built now
   return j;
 }
 
@@ -67,12 +69,14 @@ void ExpectSameResults(const fs::path& dir, const fs::path& expected_dir) {
   const std::set<std::string> files = JsonFiles(dir), expected = JsonFiles(expected_dir);
   ASSERT_FALSE(expected.empty()) << "no results in " << expected_dir;
   EXPECT_EQ(files, expected) << dir << " vs " << expected_dir;
-  for (const auto& f : expected) {
-    if (!files.count(f)) continue;
-    const nlohmann::json a = Comparable(dir / f), b = Comparable(expected_dir / f);
-    ASSERT_TRUE(a.contains("predictions") && a.contains("recall")) << dir / f;
-    EXPECT_EQ(a, b) << f << " differs from " << (expected_dir / f) << ": " << nlohmann::json::diff(b, a).dump();
-  }
+  for (const auto& f : expected)
+    if (files.count(f)) ExpectSameResult(dir / f, expected_dir / f);
+}
+
+void ExpectSameResult(const fs::path& file, const fs::path& expected_file) {
+  const nlohmann::json a = Comparable(file), b = Comparable(expected_file);
+  ASSERT_TRUE(a.contains("predictions") && a.contains("recall")) << file;
+  EXPECT_EQ(a, b) << file << " differs from " << expected_file << ": " << nlohmann::json::diff(b, a).dump();
 }
 
 }  // namespace vpr::test

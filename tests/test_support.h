@@ -24,8 +24,11 @@ fs::path SegvladDevDir();
 // Expects the result JSON files (*.json) directly in `dir` and in `expected_dir` to be the same files with equal
 // contents apart from what legitimately differs between runs of the same cells: timing fields (time_s,
 // retrieval_ms_per_query, created_utc, pca.sample_seconds / fit_seconds), the thread count, and where and whether
-// the PCA artefact was reused (pca.path, pca.reused). Metrics, predictions, options and identities must be equal.
+// the PCA artefact was reused (pca.path, pca.reused), and
+// the same for a built vocabulary (vocabulary.path, vocabulary.build). Metrics, predictions, options and identities must be equal.
 void ExpectSameResults(const fs::path& dir, const fs::path& expected_dir);
+// The same for one result file.
+void ExpectSameResult(const fs::path& file, const fs::path& expected_file);
 
 // A JPEG file holding only the markers that give its size (SOI, APP0/JFIF, SOF0 with 3 components, EOI): what
 // io/image_size.h reads, without any pixels.

@@ -1,11 +1,9 @@
 #include "experiment/artifacts.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <cstring>
 #include <regex>
 
+#include "experiment/seal.h"
 #include "util/error.h"
 #include "util/log.h"
 
@@ -26,6 +24,7 @@ std::vector<int64_t> SplitDescriptors::ImageOfSegment() const {
 namespace {
 
 constexpr char kMagic[8] = {'V', 'P', 'R', 'D', 'E', 'S', 'C', '1'};
+constexpr const char* kPartKind = "descriptor-part";
 
 struct PartHeader {
   char magic[8];
@@ -62,7 +61,8 @@ void DescriptorPartWriter::Flush() {
   std::memcpy(bytes.data(), &h, sizeof(h));
   bytes.append(reinterpret_cast<const char*>(pending_.offsets.data()), pending_.offsets.size() * sizeof(int64_t));
   bytes.append(reinterpret_cast<const char*>(pending_.data.data()), pending_.data.size() * sizeof(float));
-  WriteFileAtomic(dir_ / PartName(prefix_, next_image_), bytes);
+  const fs::path file = dir_ / PartName(prefix_, next_image_);
+  WriteSealedArtefact(file, kPartKind, ArtefactIdentity(file), bytes);
   next_image_ += h.num_images;
   pending_ = SplitDescriptors();
   pending_.dim = dim_;
@@ -76,16 +76,13 @@ bool ReadPartHeader(const fs::path& p, int64_t first, int64_t max_images, int di
   std::error_code ec;
   const uint64_t size = fs::file_size(p, ec);
   if (ec) return false;
-  bool ok = size >= sizeof(PartHeader);
-  if (ok) {
-    const int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC);
-    ok = fd >= 0 && ::pread(fd, h, sizeof(PartHeader), 0) == static_cast<ssize_t>(sizeof(PartHeader));
-    if (fd >= 0) ::close(fd);
-  }
+  const std::optional<std::string> head = PeekSealedArtefact(p, kPartKind, ArtefactIdentity(p), sizeof(PartHeader));
+  if (!head) return false;  // reported by the seal check
+  bool ok = head->size() == sizeof(PartHeader);
+  if (ok) std::memcpy(h, head->data(), sizeof(PartHeader));
   ok = ok && std::memcmp(h->magic, kMagic, sizeof(kMagic)) == 0 && h->first_image == first && h->num_images > 0 &&
-       (dim <= 0 || h->dim == dim) && h->dim > 0 && h->num_rows >= 0 && first + h->num_images <= max_images &&
-       size == sizeof(PartHeader) + (h->num_images + 1) * sizeof(int64_t) + h->num_rows * h->dim * sizeof(float);
-  if (!ok) LogWarn("ignoring unusable artefact '{}' (it will be recomputed)", p.string());
+       (dim <= 0 || h->dim == dim) && h->dim > 0 && h->num_rows >= 0 && first + h->num_images <= max_images;
+  if (!ok) ReportUnusableArtefact(p, "a descriptor part whose header does not fit");
   *file_size = size;
   return ok;
 }
@@ -105,7 +102,9 @@ int64_t LoadDescriptorPartsFrom(const fs::path& dir, const std::string& prefix, 
     const fs::path p = dir / PartName(prefix, next);
     std::error_code ec;
     if (!fs::exists(p, ec)) break;
-    const std::string bytes = ReadFile(p);
+    const std::optional<std::string> sealed = ReadSealedArtefact(p, kPartKind, ArtefactIdentity(p));
+    if (!sealed) break;  // reported by the seal check
+    const std::string& bytes = *sealed;
     PartHeader h{};
     bool ok = bytes.size() >= sizeof(h);
     if (ok) {
@@ -115,7 +114,7 @@ int64_t LoadDescriptorPartsFrom(const fs::path& dir, const std::string& prefix, 
            bytes.size() == sizeof(h) + (h.num_images + 1) * sizeof(int64_t) + h.num_rows * dim * sizeof(float);
     }
     if (!ok) {
-      LogWarn("ignoring unusable artefact '{}' (it will be recomputed)", p.string());
+      ReportUnusableArtefact(p, fmt::format("a descriptor part whose header does not fit (image {}, dim {})", next, dim));
       break;
     }
     std::vector<int64_t> offs(h.num_images + 1);
@@ -123,7 +122,7 @@ int64_t LoadDescriptorPartsFrom(const fs::path& dir, const std::string& prefix, 
     bool offsets_ok = offs.front() == 0 && offs.back() == h.num_rows;
     for (size_t i = 1; i < offs.size() && offsets_ok; ++i) offsets_ok = offs[i] >= offs[i - 1];
     if (!offsets_ok) {
-      LogWarn("ignoring unusable artefact '{}' (bad offsets; it will be recomputed)", p.string());
+      ReportUnusableArtefact(p, "a descriptor part with bad offsets");
       break;
     }
     const float* rows = reinterpret_cast<const float*>(bytes.data() + sizeof(h) + offs.size() * sizeof(int64_t));
@@ -163,6 +162,7 @@ bool DescriptorPartsCover(const fs::path& dir, const std::string& prefix, int64_
 
 namespace {
 constexpr char kMatchMagic[8] = {'V', 'P', 'R', 'M', 'A', 'T', 'C', '1'};
+constexpr const char* kMatchKind = "matches";
 }
 
 void SaveMatches(const fs::path& path, int64_t rows, int k, const std::vector<int64_t>& labels,
@@ -172,19 +172,21 @@ void SaveMatches(const fs::path& path, int64_t rows, int k, const std::vector<in
   bytes.append(reinterpret_cast<const char*>(hdr), sizeof(hdr));
   bytes.append(reinterpret_cast<const char*>(labels.data()), labels.size() * sizeof(int64_t));
   bytes.append(reinterpret_cast<const char*>(distances.data()), distances.size() * sizeof(float));
-  WriteFileAtomic(path, bytes);
+  WriteSealedArtefact(path, kMatchKind, ArtefactIdentity(path), bytes);
 }
 
 bool LoadMatches(const fs::path& path, int64_t rows, int k, std::vector<int64_t>* labels, std::vector<float>* distances) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) return false;
-  const std::string bytes = ReadFile(path);
+  const std::optional<std::string> sealed = ReadSealedArtefact(path, kMatchKind, ArtefactIdentity(path));
+  if (!sealed) return false;  // absent, or reported by the seal check
+  const std::string& bytes = *sealed;
   const size_t n = static_cast<size_t>(rows) * k;
-  if (bytes.size() != 8 + 16 + n * (sizeof(int64_t) + sizeof(float)) || std::memcmp(bytes.data(), kMatchMagic, 8) != 0)
+  int64_t hdr[2] = {-1, -1};
+  if (bytes.size() >= 24) std::memcpy(hdr, bytes.data() + 8, sizeof(hdr));
+  if (bytes.size() != 8 + 16 + n * (sizeof(int64_t) + sizeof(float)) || std::memcmp(bytes.data(), kMatchMagic, 8) != 0 ||
+      hdr[0] != rows || hdr[1] != k) {
+    ReportUnusableArtefact(path, fmt::format("matches of {} x {}, expected {} x {}", hdr[0], hdr[1], rows, k));
     return false;
-  int64_t hdr[2];
-  std::memcpy(hdr, bytes.data() + 8, sizeof(hdr));
-  if (hdr[0] != rows || hdr[1] != k) return false;
+  }
   labels->resize(n);
   distances->resize(n);
   std::memcpy(labels->data(), bytes.data() + 24, n * sizeof(int64_t));

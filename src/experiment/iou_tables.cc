@@ -2,15 +2,17 @@
 
 #include <cstring>
 
+#include "experiment/seal.h"
 #include "util/error.h"
 #include "util/log.h"
 
 namespace vpr {
 namespace {
 
-// Layout: magic, first image, images, then per image: n, pairs, n areas (int64), pairs (int32 a, int32 b,
-// int64 inter); last the Fnv1a64 of everything before it.
-constexpr char kMagic[8] = {'V', 'P', 'R', 'I', 'O', 'U', 'T', '1'};
+// Payload (sealed: experiment/seal.h): magic, first image, images, then per image: n, pairs, n areas (int64),
+// pairs (int32 a, int32 b, int64 inter).
+constexpr char kMagic[8] = {'V', 'P', 'R', 'I', 'O', 'U', 'T', '2'};
+constexpr const char* kIouKind = "iou-tables";
 
 template <typename T>
 void Put(std::string& out, T v) {
@@ -33,12 +35,9 @@ struct Reader {
 
 // The tables of one part, or false when the part is damaged or is not the part of `first`.
 bool ParsePart(const std::string& bytes, int64_t first, int64_t max_images, std::vector<IouTable>* tables) {
-  if (bytes.size() < sizeof(kMagic) + 3 * sizeof(int64_t) || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0)
+  if (bytes.size() < sizeof(kMagic) + 2 * sizeof(int64_t) || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0)
     return false;
-  uint64_t sum = 0;
-  std::memcpy(&sum, bytes.data() + bytes.size() - sizeof(sum), sizeof(sum));
-  if (sum != Fnv1a64(std::string_view(bytes.data(), bytes.size() - sizeof(sum)))) return false;
-  Reader r{bytes, sizeof(kMagic), bytes.size() - sizeof(sum)};
+  Reader r{bytes, sizeof(kMagic), bytes.size()};
   int64_t start = 0, images = 0;
   if (!r.Get(&start) || !r.Get(&images) || start != first || images <= 0 || first + images > max_images) return false;
   for (int64_t i = 0; i < images; ++i) {
@@ -80,8 +79,8 @@ void SaveIouTablePart(const fs::path& dir, const std::string& prefix, int64_t fi
       Put(bytes, p.inter);
     }
   }
-  Put<uint64_t>(bytes, Fnv1a64(bytes));
-  WriteFileAtomic(dir / IouTablePartName(prefix, first_image), bytes);
+  const fs::path file = dir / IouTablePartName(prefix, first_image);
+  WriteSealedArtefact(file, kIouKind, ArtefactIdentity(file), bytes);
 }
 
 int64_t LoadIouTablesFrom(const fs::path& dir, const std::string& prefix, int64_t first, int64_t stop,
@@ -91,8 +90,10 @@ int64_t LoadIouTablesFrom(const fs::path& dir, const std::string& prefix, int64_
     const fs::path p = dir / IouTablePartName(prefix, next);
     std::error_code ec;
     if (!fs::exists(p, ec)) break;
+    const std::optional<std::string> payload = ReadSealedArtefact(p, kIouKind, ArtefactIdentity(p));
+    if (!payload) break;  // ReadSealedArtefact reported why
     std::vector<IouTable> part;
-    if (!ParsePart(ReadFile(p), next, max_images, &part)) {
+    if (!ParsePart(*payload, next, max_images, &part)) {
       LogWarn("ignoring unusable artefact '{}' (it will be recomputed)", p.string());
       break;
     }

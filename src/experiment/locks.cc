@@ -1,10 +1,12 @@
 #include "experiment/locks.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
+#include <ctime>
 
 #include "util/error.h"
 
@@ -82,6 +84,60 @@ std::string FileLock::Holder(const fs::path& file) {
   } catch (const std::exception&) {
     return "";
   }
+}
+
+namespace {
+
+bool TryFlock(int fd, int op) {
+  for (;;) {
+    if (::flock(fd, op | LOCK_NB) == 0) return true;
+    if (errno == EINTR) continue;
+    return false;
+  }
+}
+
+std::string HolderNote(const std::string& command) {
+  char host[256] = {};
+  ::gethostname(host, sizeof(host) - 1);
+  const std::time_t now = std::time(nullptr);
+  char when[32];
+  std::strftime(when, sizeof(when), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  return fmt::format("pid {} on host {} since {} ({})\n", ::getpid(), host, when, command);
+}
+
+}  // namespace
+
+RunLock RunLock::Acquire(const fs::path& out_dir, Mode mode, const std::string& command) {
+  const fs::path file = File(out_dir);
+  const int fd = OpenLockFile(file);
+  if (TryFlock(fd, mode == Mode::kShared ? LOCK_SH : LOCK_EX)) {
+    if (mode == Mode::kExclusive && ::ftruncate(fd, 0) == 0) {
+      const std::string note = HolderNote(command);
+      [[maybe_unused]] const ssize_t w = ::pwrite(fd, note.data(), note.size(), 0);  // informational only
+    }
+    return RunLock(fd);
+  }
+  const int e = errno;
+  if (e != EWOULDBLOCK) {
+    ::close(fd);
+    Throw("cannot lock '{}': {}", file.string(), std::strerror(e));
+  }
+  // Who holds it: shared holders are the pieces of a sharded run, an exclusive one noted itself.
+  const bool pieces = mode == Mode::kExclusive && TryFlock(fd, LOCK_SH);
+  ::close(fd);
+  const std::string holder = pieces ? "the --shard pieces of a sharded run" : "another vprbench run: " + Holder(out_dir);
+  throw RunLockedError(fmt::format(
+      "the output folder '{}' is in use by {}; wait for it to finish or give another --out (lock file '{}')",
+      out_dir.string(), holder, file.string()));
+}
+
+std::string RunLock::Holder(const fs::path& out_dir) {
+  std::string s = FileLock::Holder(File(out_dir));
+  return s.empty() ? std::string("(holder unknown)") : s;
+}
+
+RunLock::~RunLock() {
+  if (fd_ >= 0) ::close(fd_);  // releases the flock
 }
 
 FileLock::FileLock(FileLock&& o) noexcept : path_(std::move(o.path_)), fd_(o.fd_) { o.fd_ = -1; }

@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 
+#include "util/error.h"
 #include "util/fs.h"
 
 namespace vpr {
@@ -35,6 +36,37 @@ class FileLock {
  private:
   FileLock(fs::path path, int fd) : path_(std::move(path)), fd_(fd) {}
   fs::path path_;
+  int fd_ = -1;
+};
+
+// The output folder's run lock: flock(2) on <out>/.vprbench-run.lock. A plain `vprbench run` (run file or
+// experiment) holds it exclusively and notes its pid, host, start time and command in the file; the pieces of a
+// sharded run (--shard) share the folder by design and hold it shared (their units have their own FileLocks).
+// The kernel releases it when the holder exits or is killed, so a crashed run leaves no stale lock.
+class RunLockedError : public Error {
+ public:
+  explicit RunLockedError(const std::string& what) : Error(what) {}
+};
+inline constexpr int kRunLockedExitCode = 75;  // EX_TEMPFAIL: try again when the other run has finished
+
+class RunLock {
+ public:
+  enum class Mode { kShared, kExclusive };
+  // Non-blocking: throws RunLockedError naming the folder, the holder and the lock file when another run holds
+  // a conflicting lock. `command` is noted for the messages of others (exclusive holders only).
+  static RunLock Acquire(const fs::path& out_dir, Mode mode, const std::string& command);
+  static fs::path File(const fs::path& out_dir) { return out_dir / ".vprbench-run.lock"; }
+  // "pid P on host H since T (command)" of the exclusive holder, as noted in the lock file.
+  static std::string Holder(const fs::path& out_dir);
+
+  RunLock(RunLock&& o) noexcept : fd_(o.fd_) { o.fd_ = -1; }
+  RunLock(const RunLock&) = delete;
+  RunLock& operator=(const RunLock&) = delete;
+  RunLock& operator=(RunLock&&) = delete;
+  ~RunLock();
+
+ private:
+  explicit RunLock(int fd) : fd_(fd) {}
   int fd_ = -1;
 };
 

@@ -14,6 +14,7 @@
 #include "describe/describer.h"
 #include "eval/revisitop.h"
 #include "experiment/iou_tables.h"
+#include "experiment/seal.h"
 #include "io/caches.h"
 #include "io/global_descriptors.h"
 #include "io/image_size.h"
@@ -22,6 +23,7 @@
 #include "segments/grid.h"
 #include "segments/local.h"
 #include "segments/query_crop.h"
+#include "segments/region_source.h"
 #include "util/blas.h"
 #include "util/error.h"
 #include "util/log.h"
@@ -43,7 +45,8 @@ double Seconds(Clock::time_point t0) { return std::chrono::duration<double>(Cloc
 // Bump when the artefact format or the descriptor arithmetic changes: old artefacts are then not reused.
 // v2: the canonical string (and so the artefact keys) is generated from the field table.
 // v3: the database is stored unfiltered with its IoU tables (db-extra parts); psi left the descriptor key.
-constexpr const char* kArtefactVersion = "artefacts-v3";
+// v4: every artefact is sealed (kind, identity, checksum: experiment/seal.h), results too.
+constexpr const char* kArtefactVersion = "artefacts-v4";
 
 // ---------------- identities (what artefacts and results depend on) ----------------
 
@@ -316,7 +319,7 @@ void BuildVocabularyStage(Run& r) {
                                              vo.iterations, vo.max_samples, vo.seed, r.inputs.VocabSourcesKey()));
   const fs::path file = r.opt.work_dir.empty() ? fs::path() : r.opt.work_dir / r.ds.name / ("vocab-" + key) / "c_centers.pt";
   const auto t0 = Clock::now();
-  if (!file.empty() && fs::exists(file) && !r.opt.fresh) {
+  if (!file.empty() && !r.opt.fresh && UsableSealedFile(file, "vocabulary", ArtefactIdentity(file))) {
     r.vocab = Vocabulary::Load(file);
     LogInfo("reusing the vocabulary built earlier ({})", file.string());
   } else {
@@ -325,6 +328,7 @@ void BuildVocabularyStage(Run& r) {
     if (!file.empty()) {
       EnsureDir(file.parent_path());
       SaveVocabulary(*r.vocab, file);
+      SealFile(file, "vocabulary", ArtefactIdentity(file));
       r.vocab = Vocabulary::Load(file);  // what later runs will read
     }
     r.vocab_info = {{"built", r.cfg.vocabulary}, {"iterations", fit.iterations}};
@@ -355,7 +359,10 @@ void ArtefactDirsStage(Run& r) {
   r.key_dir = r.opt.work_dir / r.ds.name / HexKey(r.identity + "#" + r.cfg.DescriptorKey());
   if (r.opt.fresh) fs::remove_all(r.key_dir);
   EnsureDir(r.key_dir);
-  WriteFileAtomic(r.key_dir / "key.txt", r.identity + "\n" + r.cfg.DescriptorKey() + "\n");
+  const std::string key_text = r.identity + "\n" + r.cfg.DescriptorKey() + "\n";
+  std::error_code ec;
+  if (!fs::exists(r.key_dir / "key.txt", ec) || ReadFile(r.key_dir / "key.txt") != key_text)  // for people, not read
+    WriteFileAtomic(r.key_dir / "key.txt", key_text);
   r.pca_dir = r.opt.work_dir / r.ds.name / ("pca-" + HexKey(r.identity + "#" + r.cfg.PcaKey()));
   if (r.opt.fresh) fs::remove_all(r.pca_dir);
 }
@@ -577,18 +584,22 @@ std::vector<float> SamplePcaTraining(const Run& r, int64_t* n_samples, double* r
 
 // ---------------- stage 3: PCA (SPEC 1.4 / step 7) ----------------
 
-// A fitted PCA is reused when both of its files are there and readable (pca.json is written first).
+// A fitted PCA is reused when its files are there and their seals check out (pca.json is written first, the
+// seal of pca.pkl last).
 bool ReuseFittedPca(Run& r) {
-  if (r.pca_dir.empty() || !fs::exists(r.pca_dir / "pca.pkl") || !fs::exists(r.pca_dir / "pca.json")) return false;
+  if (r.pca_dir.empty()) return false;
+  const fs::path info = r.pca_dir / "pca.json", model = r.pca_dir / "pca.pkl";
+  const std::optional<std::string> info_text = ReadSealedArtefact(info, "pca-info", ArtefactIdentity(info));
+  if (!info_text || !UsableSealedFile(model, "pca-fit", ArtefactIdentity(model))) return false;
   try {
-    r.pca_info = Json::parse(ReadFile(r.pca_dir / "pca.json"));
+    r.pca_info = Json::parse(*info_text);
     r.pca = PcaModel::FromSklearn(LoadSklearnPca(r.pca_dir / "pca.pkl"));
     r.pca_info["reused"] = true;
     r.pca_info["path"] = (r.pca_dir / "pca.pkl").string();
     LogInfo("reusing the PCA fitted earlier ({})", (r.pca_dir / "pca.pkl").string());
     return true;
   } catch (const std::exception& e) {
-    LogWarn("the PCA artefact in '{}' is unusable ({}); fitting again", r.pca_dir.string(), e.what());
+    ReportUnusableArtefact(r.pca_dir / "pca.pkl", fmt::format("unreadable ({})", e.what()));
     r.pca.reset();
     return false;
   }
@@ -615,8 +626,10 @@ void FitPcaStage(Run& r) {
                 {"seed", r.cfg.pca.fit.seed}, {"solver", report.solver},  {"components", r.pca->n_components},
                 {"sample_seconds", t_sample}, {"fit_seconds", t_fit}};
   if (!r.pca_dir.empty()) {
-    WriteFileAtomic(r.pca_dir / "pca.json", r.pca_info.dump(2));
-    SaveSklearnPca(r.pca_dir / "pca.pkl", r.pca->ToSklearn());
+    const fs::path info = r.pca_dir / "pca.json", model = r.pca_dir / "pca.pkl";
+    WriteSealedArtefact(info, "pca-info", ArtefactIdentity(info), r.pca_info.dump(2));
+    SaveSklearnPca(model, r.pca->ToSklearn());
+    SealFile(model, "pca-fit", ArtefactIdentity(model));
     r.pca_info["path"] = (r.pca_dir / "pca.pkl").string();
   }
   r.times["pca_sample"] = t_sample;
@@ -728,9 +741,11 @@ void SearchStage(Run& r) {
   const fs::path match_time = r.key_dir.empty() ? fs::path() : r.key_dir / fmt::format("matches-{}.json", match_key);
   t0 = Clock::now();
   bool reused = false;
-  if (!match_file.empty() && fs::exists(match_time) && LoadMatches(match_file, m.rows, k, &m.labels, &m.distances)) {
+  const std::optional<std::string> time_text =
+      match_file.empty() ? std::nullopt : ReadSealedArtefact(match_time, "search-time", ArtefactIdentity(match_time));
+  if (time_text && LoadMatches(match_file, m.rows, k, &m.labels, &m.distances)) {
     try {
-      r.search_seconds = Json::parse(ReadFile(match_time)).at("search_seconds").get<double>();
+      r.search_seconds = Json::parse(*time_text).at("search_seconds").get<double>();
       reused = true;
     } catch (const std::exception&) {
     }
@@ -742,7 +757,8 @@ void SearchStage(Run& r) {
     r.search_seconds = Seconds(t0);
     if (!match_file.empty()) {
       SaveMatches(match_file, m.rows, k, m.labels, m.distances);
-      WriteFileAtomic(match_time, Json{{"search_seconds", r.search_seconds}}.dump() + "\n");
+      WriteSealedArtefact(match_time, "search-time", ArtefactIdentity(match_time),
+                          Json{{"search_seconds", r.search_seconds}}.dump() + "\n");
     }
   }
   // The search time of the run that computed the matches (also when they were reused from the artefacts).
@@ -914,10 +930,124 @@ void ResultStage(Run& r) {
   char buf[32];
   std::strftime(buf, sizeof(buf), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
   j["created_utc"] = buf;
-  if (!r.opt.output.empty()) WriteFileAtomic(r.opt.output, j.dump(1) + "\n");
+  if (!r.opt.output.empty()) WriteSealedResult(r.opt.output, j);
+}
+
+
+// ---------------- memory estimate (--max-memory) ----------------
+
+// Segments of a split (before the IoU filter) and the most of one image: mask counts from the cache's index, or
+// the source's fixed count.
+std::pair<int64_t, int64_t> SplitSegments(const SplitInput& in, std::optional<int> fixed) {
+  const auto n = static_cast<int64_t>(in.names->size());
+  if (fixed || !in.masks) return {n * fixed.value_or(1), fixed.value_or(1)};
+  int64_t total = 0, most = 0;
+  for (const auto& name : *in.names) {
+    const auto c = static_cast<int64_t>(in.masks->CountMasks(name));
+    total += c;
+    most = std::max(most, c);
+  }
+  return {total, most};
+}
+
+std::string Count(int64_t n) {  // 1234567 -> "1,234,567"
+  const std::string digits = std::to_string(n);
+  std::string s;
+  for (size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0 && digits[i - 1] != '-') s += ',';
+    s += digits[i];
+  }
+  return s;
+}
+
+// After Preflight (and the vocabulary, when one is read from a file): the estimate's parts.
+MemoryEstimate EstimateMemory(const Run& r) {
+  MemoryEstimate m;
+  const std::string kDescribe = "describe and search", kFit = "PCA fit";
+  auto add = [&](const std::string& phase, const std::string& what, double bytes) { m.parts.push_back({phase, what, bytes}); };
+  if (r.cfg.regions.source == RegionSourceKind::kPrecomputed) {
+    std::error_code ec;
+    const auto size = static_cast<double>(fs::file_size(r.inputs.descriptors, ec));
+    add(kDescribe, fmt::format("precomputed descriptors '{}', read and normalised (2 x file)", r.inputs.descriptors.string()), 2 * size);
+    add(kDescribe, "index copy (flat)", size);
+    return m;
+  }
+  const int64_t D = r.feature_dim;
+  const int64_t clusters = r.vocab ? r.vocab->num_clusters : r.cfg.vocabulary_options.clusters;
+  const int64_t raw_dim = r.cfg.aggregation.UsesVocabulary() ? clusters * D : D;
+  const int64_t out_dim = r.cfg.pca.enabled ? r.cfg.pca.fit.n_components : raw_dim;
+  const std::optional<int> db_fixed = MakeRegionSource(r.cfg.DescribeFor(false).regions, *r.grid, r.local_count)->FixedCount();
+  const std::optional<int> q_fixed = MakeRegionSource(r.cfg.DescribeFor(true).regions, *r.grid, r.local_count)->FixedCount();
+  const auto [db, db_most] = SplitSegments(r.db_in, db_fixed);
+  const auto [q, q_most] = SplitSegments(r.q_in, q_fixed);
+  const bool fits = r.cfg.pca.enabled && r.inputs.pca_model.empty() && !(!r.pca_dir.empty() && fs::exists(r.pca_dir / "pca.pkl.seal"));
+  if (fits) {
+    const int64_t n = std::min(db, r.cfg.pca.max_samples), k = r.cfg.pca.fit.n_components;
+    add(kFit, fmt::format("training matrix {} x {} float32", Count(n), Count(raw_dim)), 4.0 * n * raw_dim);
+    const int64_t small = std::min(n, raw_dim);
+    if (small <= r.cfg.pca.fit.exact_max_dim && r.cfg.pca.fit.solver != PcaSolver::kRandomized)
+      add(kFit, fmt::format("exact solver {} x {} float64 (x2)", Count(small), Count(small)), 16.0 * small * small);
+    else
+      add(kFit, fmt::format("randomized solver ({} + {}) x {} float64 (x2)", Count(n), Count(raw_dim), Count(2 * k)),
+          16.0 * (n + raw_dim) * 2 * k);
+    add(kFit, fmt::format("components {} x {} float64", Count(k), Count(raw_dim)), 8.0 * k * raw_dim);
+  }
+  const int64_t window = static_cast<int64_t>(r.threads + 1) * static_cast<int64_t>(kGroup);
+  add(kDescribe, fmt::format("describe workers {} images x {} segments x {} float64", window, Count(std::max(db_most, q_most)), Count(raw_dim)),
+      8.0 * window * std::max(db_most, q_most) * raw_dim);
+  add(kDescribe, fmt::format("database descriptors {} x {} float32", Count(db), Count(out_dim)), 4.0 * db * out_dim);
+  add(kDescribe, fmt::format("index copy of them ({})", r.cfg.index.spec), 4.0 * db * out_dim);
+  add(kDescribe, fmt::format("query descriptors {} x {} float32", Count(q), Count(out_dim)), 4.0 * q * out_dim);
+  add(kDescribe, fmt::format("matches {} x {} (int64 + float32)", Count(q), r.cfg.index.search_k), 12.0 * q * r.cfg.index.search_k);
+  if (r.pca) add(kDescribe, "PCA model", 8.0 * r.pca->n_components * r.pca->dim);
+  return m;
 }
 
 }  // namespace
+
+double MemoryEstimate::Phase(const std::string& phase) const {
+  double sum = 0;
+  for (const auto& p : parts) sum += p.phase == phase ? p.bytes : 0;
+  return sum;
+}
+
+double MemoryEstimate::peak() const {
+  double most = 0;
+  for (const auto& p : parts) most = std::max(most, Phase(p.phase));
+  return most;
+}
+
+std::string MemoryEstimate::Describe() const {
+  std::vector<std::string> phases, out;
+  for (const auto& p : parts)
+    if (std::find(phases.begin(), phases.end(), p.phase) == phases.end()) phases.push_back(p.phase);
+  for (const auto& ph : phases) {
+    std::vector<std::string> items;
+    for (const auto& p : parts)
+      if (p.phase == ph) items.push_back(fmt::format("{} = {}", p.what, FormatBytes(p.bytes)));
+    out.push_back(fmt::format("{} {} ({})", ph, FormatBytes(Phase(ph)), Join(items, ", ")));
+  }
+  return Join(out, "; ");
+}
+
+void CheckMemoryLimit(const MemoryEstimate& m, int64_t max_memory, const std::string& what) {
+  if (max_memory <= 0 || m.peak() <= static_cast<double>(max_memory)) return;
+  Throw("{} would need about {} of memory, more than --max-memory {}; not started. Estimate: {}. Lower the "
+        "sizes (pca.components, pca.max_samples, regions, the dataset) or raise --max-memory",
+        what, FormatBytes(m.peak()), FormatBytes(static_cast<double>(max_memory)), m.Describe());
+}
+
+MemoryEstimate EstimateRunMemory(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx,
+                                 const RunOptions& opt) {
+  cfg.Check();
+  Run r(ds, cfg, opt);
+  r.threads = ResolveThreads(opt.threads);
+  Preflight(r, ctx);
+  if (r.inputs.vocab_sources.empty() && !r.inputs.vocabulary.empty()) r.vocab = Vocabulary::Load(r.inputs.vocabulary);
+  const CellArtefacts dirs = CellArtefactDirs(ds, cfg, ctx, opt.work_dir);
+  if (!opt.work_dir.empty()) r.pca_dir = dirs.pca;
+  return EstimateMemory(r);
+}
 
 fs::path ResolveDatasetPath(const fs::path& p, const Dataset& ds) {
   if (p.is_absolute() || ds.root.empty()) return p;
@@ -951,6 +1081,8 @@ RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const Datase
   Preflight(r, ctx);
   LoadVocabularyStage(r);
   ArtefactDirsStage(r);
+  if (opt.max_memory > 0)
+    CheckMemoryLimit(EstimateMemory(r), opt.max_memory, fmt::format("the run on dataset '{}' ({})", ds.name, cfg.CanonicalString()));
   const ScopedBlasThreads blas_one(1);  // BLAS runs single-threaded inside our per-image workers (util/blas.h)
   PcaStage(r);
   if (opt.until == RunOptions::Until::kPca) return std::move(r.out);

@@ -38,7 +38,26 @@ struct RunOptions {
   enum class Until { kResult, kPca, kDescriptors };
   Until until = Until::kResult;
   ImageRange db_range, q_range;  // kDescriptors only
+  int64_t max_memory = 0;        // bytes; > 0: refuse to start when the memory estimate exceeds it
 };
+
+// The estimated peak memory of a run, by part (--max-memory): the larger of its PCA-fit phase and its
+// describe-and-search phase (the PCA's training matrix is freed before describing).
+struct MemoryEstimate {
+  struct Part {
+    std::string phase, what;
+    double bytes = 0;
+  };
+  std::vector<Part> parts;
+  double Phase(const std::string& phase) const;
+  double peak() const;
+  std::string Describe() const;  // "describe and search 1.2 GiB (database descriptors 5,000 x 1,024 float32 ...)"
+};
+MemoryEstimate EstimateRunMemory(const Dataset& dataset, const PipelineConfig& config, const DatasetContext& ctx,
+                                 const RunOptions& options);
+// Throws vpr::Error with the estimate and its parts when it exceeds options.max_memory (> 0); `what` names the
+// cell in the message.
+void CheckMemoryLimit(const MemoryEstimate& estimate, int64_t max_memory, const std::string& what);
 
 struct RunOutput {
   nlohmann::ordered_json result;

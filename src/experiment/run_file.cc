@@ -7,7 +7,9 @@
 #include <set>
 
 #include "experiment/config.h"
+#include "experiment/locks.h"
 #include "experiment/pipeline.h"
+#include "experiment/seal.h"
 #include "util/error.h"
 #include "util/log.h"
 #include "util/strings.h"
@@ -160,6 +162,8 @@ RunPlan PlanRunFile(const RunFileOptions& o) {
     }
   }
   ro.fresh = o.force;            // --force recomputes the artefacts too
+  ro.max_memory = o.max_memory;
+  if (o.part_bytes > 0) ro.part_bytes = o.part_bytes;
   ro.keep_descriptors = false;   // the index holds the database; nothing else needs the descriptors
 
   const YAML::Node base = doc["pipeline"] ? doc["pipeline"] : YAML::Node(YAML::NodeType::Map);
@@ -222,16 +226,9 @@ RunPlan PlanRunFile(const RunFileOptions& o) {
 }
 
 std::optional<nlohmann::ordered_json> CurrentResult(const RunPlan& plan, const RunFileCell& cell) {
-  std::error_code ec;
-  if (plan.force || !fs::exists(cell.file, ec)) return std::nullopt;
-  try {
-    auto prev = nlohmann::ordered_json::parse(ReadFile(cell.file));
-    // Same configuration, image lists, cache/vocabulary/PCA files and ground truth: nothing to recompute.
-    if (prev.value("run_id", "") == cell.run_id) return prev;
-  } catch (const std::exception&) {
-    LogWarn("'{}' is not a usable result; recomputing it", cell.file.string());
-  }
-  return std::nullopt;
+  if (plan.force) return std::nullopt;
+  // Same configuration, image lists, cache/vocabulary/PCA files and ground truth: nothing to recompute.
+  return ReadSealedResult(cell.file, cell.run_id);
 }
 
 CellResult ComputeCell(const RunPlan& plan, const RunFileCell& cell) {
@@ -247,7 +244,7 @@ CellResult ComputeCell(const RunPlan& plan, const RunFileCell& cell) {
   nlohmann::ordered_json warnings = plan.dataset_warnings;
   for (const auto& w : j["warnings"]) warnings.push_back(w);
   j["warnings"] = warnings;
-  WriteFileAtomic(cell.file, j.dump(1) + "\n");
+  WriteSealedResult(cell.file, j);
   LogInfo("{}: {}", cell.label, FormatRecallLine(j));
   CellResult r;
   r.label = cell.label;
@@ -258,6 +255,13 @@ CellResult ComputeCell(const RunPlan& plan, const RunFileCell& cell) {
 
 RunFileSummary RunConfigFile(const RunFileOptions& o) {
   const RunPlan plan = PlanRunFile(o);
+  const RunLock lock = RunLock::Acquire(plan.out_dir, RunLock::Mode::kExclusive, "vprbench run " + o.config);
+  if (plan.run_options.max_memory > 0) {  // every cell to compute fits, or none starts
+    for (const auto& cell : plan.cells)
+      if (!CurrentResult(plan, cell))
+        CheckMemoryLimit(EstimateRunMemory(plan.dataset, cell.config, plan.ctx, plan.run_options),
+                         plan.run_options.max_memory, fmt::format("cell '{}' of '{}'", cell.label, o.config));
+  }
   RunFileSummary summary;
   summary.name = plan.name;
   summary.dataset = plan.dataset.name;

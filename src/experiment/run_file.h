@@ -24,6 +24,8 @@ struct RunFileOptions {
   std::vector<std::string> overrides;    // "regions.order=2": pipeline keys
   std::vector<std::string> only;         // labels of the variants to run (empty = all)
   bool force = false;
+  long long max_memory = 0;              // --max-memory in bytes (0: no limit)
+  long long part_bytes = 0;              // --part-bytes: descriptor artefact part size (0: RunOptions' default)
 };
 
 struct CellResult {
@@ -67,7 +69,8 @@ CellResult ComputeCell(const RunPlan& plan, const RunFileCell& cell);
 // $VPRBENCH_DATA, else the file's folder. Vocabulary root = --vocab-root, `vocab_root`, $VPRBENCH_VOCAB_ROOT,
 // else <data root>/cache/vocabulary/dinov2_vitg14/l31_value_c32. Output = --out, `output` (relative to the
 // current folder), else results/<name>. Work dir = --work-dir, else <output>/work.
-// PlanRunFile, then every cell that has no current result is computed (ComputeCell).
+// PlanRunFile, then every cell that has no current result is computed (ComputeCell), under the output folder's
+// run lock (experiment/locks.h: RunLockedError when another run holds it).
 RunFileSummary RunConfigFile(const RunFileOptions& options);
 
 // Deep merge: maps merge key by key, anything else in `over` replaces `base`.

@@ -14,6 +14,7 @@
 #include <set>
 
 #include "experiment/run_file.h"
+#include "experiment/seal.h"
 #include "experiment/stand_in.h"
 #include "util/error.h"
 #include "util/log.h"
@@ -55,7 +56,14 @@ YAML::Node StandInNode(const YAML::Node& node, const std::map<std::string, fs::p
 
 std::string BaseName(const YAML::Node& node) { return node.IsScalar() ? node.Scalar() : node["extends"].Scalar(); }
 
+fs::path OutDirOf(const Experiment& exp, const ExperimentRunOptions& o) {
+  return !o.out.empty() ? fs::path(o.out)
+                        : (o.stand_in ? fs::path("results") / "stand-in" / exp.name : fs::path("results") / exp.name);
+}
+
 }  // namespace
+
+fs::path ExperimentOutDir(const fs::path& file, const ExperimentRunOptions& o) { return OutDirOf(LoadExperiment(file), o); }
 
 size_t ExperimentPlan::todo() const {
   size_t n = 0;
@@ -85,8 +93,7 @@ ExperimentPlan PlanExperiment(const fs::path& file, const ExperimentRunOptions& 
   }
   plan.ctx = MakeDatasetContext(o.data_root, o.datasets_dir, o.vocab_root);
   if (plan.ctx.data_root.empty()) plan.ctx.data_root = fs::current_path();
-  plan.out_dir = !o.out.empty() ? fs::path(o.out)
-                                : (o.stand_in ? fs::path("results") / "stand-in" / exp->name : fs::path("results") / exp->name);
+  plan.out_dir = OutDirOf(*exp, o);
   plan.work_dir = o.work_dir.empty() ? plan.out_dir / "work" : fs::path(o.work_dir);
   plan.threads = ResolveThreads(o.threads > 0 ? o.threads : exp->threads);
   if (!exp->paper.empty()) {
@@ -165,15 +172,8 @@ ExperimentPlan PlanExperiment(const fs::path& file, const ExperimentRunOptions& 
                          : HasParts(pc.dirs.descriptors, "db")                                      ? "partial"
                                                                                                     : "none";
         pc.pca = !c.config.pca.enabled ? "off" : !pc.dirs.pca_model.empty() ? "file"
-                 : fs::exists(pc.dirs.pca / "pca.pkl")                          ? "cached" : "none";
-        std::error_code ec;
-        if (!o.force && fs::exists(pc.result_file, ec)) {
-          try {
-            const auto prev = nlohmann::ordered_json::parse(ReadFile(pc.result_file));
-            pc.done = prev.value("run_id", "") == pc.run_id;
-          } catch (const std::exception&) {
-          }
-        }
+                 : fs::exists(pc.dirs.pca / "pca.pkl.seal")                     ? "cached" : "none";
+        pc.done = !o.force && ReadSealedResult(pc.result_file, pc.run_id).has_value();
       }
     }
     pc.cell = std::move(c);
@@ -238,7 +238,8 @@ std::string ExperimentPlan::Describe() const {
 namespace {
 
 // One cell, in this process: the pipeline, then the result with the experiment's fields, written atomically.
-nlohmann::ordered_json RunCell(const ExperimentPlan& plan, const PlannedCell& pc, int threads, bool fresh) {
+nlohmann::ordered_json RunCell(const ExperimentPlan& plan, const PlannedCell& pc, int threads, bool fresh,
+                               int64_t max_memory) {
   const Dataset& ds = plan.datasets.at(pc.dataset_key);
   const ExperimentCell& c = pc.cell;
   RunOptions ro;
@@ -246,6 +247,7 @@ nlohmann::ordered_json RunCell(const ExperimentPlan& plan, const PlannedCell& pc
   ro.threads = threads;
   ro.fresh = fresh;
   ro.keep_descriptors = false;
+  ro.max_memory = max_memory;
   TakeWarnings();
   RunOutput out = RunPipeline(ds, c.config, plan.ctx, ro);
   nlohmann::ordered_json j;
@@ -266,7 +268,7 @@ nlohmann::ordered_json RunCell(const ExperimentPlan& plan, const PlannedCell& pc
   j["avg_segments"] = {{"database", per(out.db.segments(), ds.db_images.size())},
                        {"query", per(out.q.segments(), ds.q_images.size())}};
   j["resolution"] = fmt::format("{}x{}", ds.image_height, ds.image_width);
-  WriteFileAtomic(pc.result_file, j.dump(1) + "\n");
+  WriteSealedResult(pc.result_file, j);
   LogInfo("{} [{}]: {}", c.label, c.dataset->name, FormatRecallLine(j));
   return j;
 }
@@ -329,6 +331,16 @@ ExperimentRunSummary RunExperiment(const ExperimentPlan& plan, const ExperimentR
     images += c.images;
     ++todo;
   }
+  if (o.max_memory > 0)  // every cell to compute fits, or none starts
+    for (const auto& g : groups)
+      for (size_t i : g) {
+        const PlannedCell& c = plan.cells[i];
+        RunOptions ro;
+        ro.work_dir = plan.work_dir;
+        ro.threads = std::max(1, plan.threads / std::max(1, std::min<int>(o.jobs, static_cast<int>(groups.size()))));
+        CheckMemoryLimit(EstimateRunMemory(plan.datasets.at(c.dataset_key), c.cell.config, plan.ctx, ro), o.max_memory,
+                         fmt::format("cell '{}' [{}] of experiment {}", c.cell.label, c.cell.dataset->name, plan.experiment->name));
+      }
   CellProgress progress(todo, images);
   const int jobs = std::max(1, std::min<int>(o.jobs, static_cast<int>(groups.size())));
   const int threads = std::max(1, plan.threads / jobs);
@@ -336,7 +348,7 @@ ExperimentRunSummary RunExperiment(const ExperimentPlan& plan, const ExperimentR
   if (jobs <= 1) {
     for (const auto& g : groups)
       for (size_t k = 0; k < g.size(); ++k) {
-        RunCell(plan, plan.cells[g[k]], threads, o.force && k == 0);
+        RunCell(plan, plan.cells[g[k]], threads, o.force && k == 0, o.max_memory);
         progress.Done(plan.cells[g[k]].images);
       }
   } else {
@@ -358,7 +370,7 @@ ExperimentRunSummary RunExperiment(const ExperimentPlan& plan, const ExperimentR
         int code = 0;
         try {
           for (size_t k = 0; k < groups[g].size(); ++k) {
-            RunCell(plan, plan.cells[groups[g][k]], threads, o.force && k == 0);
+            RunCell(plan, plan.cells[groups[g][k]], threads, o.force && k == 0, o.max_memory);
             const std::string line = fmt::format("{}\n", groups[g][k]);
             if (write(fds[1], line.data(), line.size()) < 0) code = 3;
           }

@@ -34,6 +34,7 @@ struct ExperimentRunOptions {
   std::string stand_in_dir;  // default $VPRBENCH_STANDIN_DIR, else <out>/stand-in-worlds
   std::vector<std::string> overrides;  // --set KEY=VALUE, merged into every cell
   std::vector<std::string> only;       // cell labels to keep (empty = all)
+  long long max_memory = 0;            // --max-memory in bytes (0: no limit), checked for every cell before any starts
 };
 
 struct PlannedCell {
@@ -69,6 +70,8 @@ struct ExperimentPlan {
 };
 
 ExperimentPlan PlanExperiment(const fs::path& file, const ExperimentRunOptions& options);
+// The results folder PlanExperiment will use (for the run lock, taken before planning writes anything).
+fs::path ExperimentOutDir(const fs::path& file, const ExperimentRunOptions& options);
 
 struct ExperimentRunSummary {
   std::vector<nlohmann::ordered_json> results;  // in cell order (of the cells asked for)

@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "experiment/locks.h"
+#include "experiment/seal.h"
 #include "util/error.h"
 #include "util/log.h"
 #include "util/strings.h"
@@ -187,7 +188,7 @@ class ShardRunner {
     const Dataset& ds = *work_.cells[u.cell].dataset;
     switch (u.kind) {
       case Kind::kPca:
-        return fs::exists(u.dirs.pca / "pca.pkl") && fs::exists(u.dirs.pca / "pca.json");
+        return fs::exists(u.dirs.pca / "pca.pkl.seal") && fs::exists(u.dirs.pca / "pca.json");  // seal written last
       case Kind::kRange: {
         const auto ndb = static_cast<int64_t>(ds.db_images.size()), nq = static_cast<int64_t>(ds.q_images.size());
         const ImageRange d = ShardRange(ndb, u.range, shard_.count), q = ShardRange(nq, u.range, shard_.count);
@@ -264,15 +265,7 @@ ShardWork ExperimentShardWork(const ExperimentPlan& plan, const ExperimentRunOpt
     std::string lock = fs::relative(c.result_file, plan.out_dir).string();
     std::replace(lock.begin(), lock.end(), '/', '_');
     w.cells.push_back({c.cell.label, &plan.datasets.at(c.dataset_key), c.cell.config, lock,
-                       [&c] {
-                         std::error_code ec;
-                         if (!fs::exists(c.result_file, ec)) return false;
-                         try {
-                           return nlohmann::ordered_json::parse(ReadFile(c.result_file)).value("run_id", "") == c.run_id;
-                         } catch (const std::exception&) {
-                           return false;
-                         }
-                       },
+                       [&c] { return ReadSealedResult(c.result_file, c.run_id).has_value(); },
                        [&plan, &o, i] { RunExperiment(plan, o, {i}); }});
   }
   return w;

@@ -3,7 +3,10 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
+#include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <random>
 
@@ -44,8 +47,42 @@ void EnsureDir(const fs::path& dir) {
   if (ec) Throw("cannot create directory '{}': {}", dir.string(), ec.message());
 }
 
+namespace {
+
+// The crash-anywhere test's fault injection (docs/robustness.md): VPRBENCH_FAULT_WRITE=N kills the process with
+// SIGKILL right after the N-th atomic write (counted from 1) is in place; N:torn kills it half-way through
+// writing the N-th one's temporary file instead. Unset (the normal case): no effect.
+struct FaultPlan {
+  long long at = 0;
+  bool torn = false;
+};
+const FaultPlan& Fault() {
+  static const FaultPlan plan = [] {
+    FaultPlan p;
+    if (const char* v = std::getenv("VPRBENCH_FAULT_WRITE"); v && *v) {
+      p.at = std::atoll(v);
+      p.torn = std::string_view(v).find(":torn") != std::string_view::npos;
+    }
+    return p;
+  }();
+  return plan;
+}
+std::atomic<long long> g_writes{0};
+
+// Out of space or over the file size limit: the message says what to do.
+std::string WriteErrorHint(int e) {
+  if (e == ENOSPC || e == EDQUOT || e == EFBIG)
+    return "; the disk is full or a size limit applies (quota, ulimit -f): finished work is kept, free some space and "
+           "run the same command again to resume";
+  return "";
+}
+
+}  // namespace
+
 void WriteFileAtomic(const fs::path& path, std::string_view bytes) {
   EnsureDir(path.parent_path());
+  const bool fault = Fault().at > 0 && ++g_writes == Fault().at;
+  if (fault && Fault().torn) bytes = bytes.substr(0, bytes.size() / 2);
   std::random_device rd;
   const fs::path tmp = path.string() + fmt::format(".tmp{:08x}", rd());
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -58,14 +95,18 @@ void WriteFileAtomic(const fs::path& path, std::string_view bytes) {
       const int e = errno;
       ::close(fd);
       ::unlink(tmp.c_str());
-      Throw("cannot write '{}': {}", tmp.string(), std::strerror(e));
+      Throw("cannot write '{}' (at byte {} of {}, into its temporary '{}'): {}{}", path.string(), done, bytes.size(),
+            tmp.filename().string(), std::strerror(e), WriteErrorHint(e));
     }
     done += static_cast<size_t>(w);
   }
+  if (fault && Fault().torn) ::raise(SIGKILL);
   // fsync before rename: after a crash the file is either absent or complete.
   if (::fsync(fd) != 0 || ::close(fd) != 0) {
+    const int e = errno;
     ::unlink(tmp.c_str());
-    Throw("cannot flush '{}': {}", tmp.string(), std::strerror(errno));
+    Throw("cannot write '{}' (flushing its temporary '{}'): {}{}", path.string(), tmp.filename().string(),
+          std::strerror(e), WriteErrorHint(e));
   }
   std::error_code ec;
   fs::rename(tmp, path, ec);
@@ -73,6 +114,7 @@ void WriteFileAtomic(const fs::path& path, std::string_view bytes) {
     ::unlink(tmp.c_str());
     Throw("cannot rename '{}' to '{}': {}", tmp.string(), path.string(), ec.message());
   }
+  if (fault) ::raise(SIGKILL);
 }
 
 uint64_t Fnv1a64(std::string_view s) {

@@ -1,6 +1,7 @@
 #include "util/strings.h"
 
 #include <cctype>
+#include <cmath>
 #include <charconv>
 #include <cstdlib>
 
@@ -63,6 +64,25 @@ long long ParseInt(std::string_view s, std::string_view what) {
   const auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
   if (t.empty() || ec != std::errc() || ptr != t.data() + t.size()) ThrowInput("{}: '{}' is not an integer", what, t);
   return v;
+}
+
+long long ParseMemorySize(std::string_view s, std::string_view what) {
+  const std::string t = ToLower(Trim(s));
+  size_t end = 0;
+  while (end < t.size() && (std::isdigit(static_cast<unsigned char>(t[end])) || t[end] == '.')) ++end;
+  const std::string unit_text = Trim(t.substr(end));
+  std::string_view unit = unit_text;
+  if (unit.size() > 2 && EndsWith(unit, "ib"))
+    unit.remove_suffix(2);
+  else if (unit.size() > 1 && EndsWith(unit, "b"))
+    unit.remove_suffix(1);
+  const std::string_view units = "kmgt";
+  const size_t power = unit.empty() || unit == "b" ? 0 : unit.size() == 1 ? units.find(unit[0]) + 1 : 0;
+  if (end == 0 || (!unit.empty() && unit != "b" && (unit.size() != 1 || units.find(unit[0]) == std::string::npos)))
+    ThrowConfig("{} '{}': expected a size such as 8G, 512M or 4096 (bytes)", what, s);
+  const double v = ParseDouble(t.substr(0, end), what) * std::pow(1024.0, static_cast<double>(power));
+  if (!(v >= 1.0) || v > 9.0e18) ThrowConfig("{} '{}': the size must be at least 1 byte and below 8 EiB", what, s);
+  return static_cast<long long>(v);
 }
 
 std::string FormatBytes(double bytes) {

@@ -19,5 +19,8 @@ long long ParseInt(std::string_view s, std::string_view what);
 
 // Human-readable byte counts (for storage figures in reports).
 std::string FormatBytes(double bytes);
+// "8G", "512M", "1.5GiB", "4096" (bytes): K/M/G/T (optionally KiB/MiB/GiB/TiB or KB/MB/GB/TB) are powers of
+// 1024; the result is in bytes, > 0. Errors name `what` and the text.
+long long ParseMemorySize(std::string_view s, std::string_view what);
 
 }  // namespace vpr

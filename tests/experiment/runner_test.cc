@@ -51,7 +51,7 @@ ExperimentRunOptions Options(const fs::path& out) {
 
 // A result without the fields that may differ between an interrupted and an uninterrupted run.
 nlohmann::ordered_json Normalized(nlohmann::ordered_json j) {
-  for (const char* k : {"time_s", "retrieval_ms_per_query", "created_utc", "threads"}) j.erase(k);
+  for (const char* k : {"time_s", "retrieval_ms_per_query", "created_utc", "threads", "seal"}) j.erase(k);
   if (j["pca"].is_object())
     for (const char* k : {"sample_seconds", "fit_seconds", "reused", "path"}) j["pca"].erase(k);
   return j;

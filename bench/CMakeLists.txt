@@ -15,3 +15,7 @@ target_link_libraries(bench_aggregate PRIVATE vpr_describe vpr_synth CLI11::CLI1
 # Per-image cost of each aggregation of issue 6 (hard / soft VLAD, SAP, sap-mask, GAP, GeM) vs its GEMM bound.
 add_executable(bench_aggregate_variants aggregate_variants_bench.cc)
 target_link_libraries(bench_aggregate_variants PRIVATE vpr_aggregate CLI11::CLI11)
+
+# Issue 8: every stage of a Pitts30K cell vs its bound, and the projected cell time (README "Scale").
+add_executable(bench_scale scale_bench.cc)
+target_link_libraries(bench_scale PRIVATE vpr_describe vpr_synth vpr_search vpr_rank CLI11::CLI11)

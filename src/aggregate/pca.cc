@@ -11,6 +11,7 @@
 
 #include "util/error.h"
 #include "util/log.h"
+#include "util/progress.h"
 #include "util/thread_pool.h"
 
 // LAPACK (bundled in OpenBLAS; Debian ships no lapacke.h for it). Fortran calling convention: column-major
@@ -57,8 +58,10 @@ void CheckSize(const std::vector<float>& v, const char* field, int64_t expected,
 
 class StageTimer {
  public:
-  explicit StageTimer(PcaFitReport* report) : report_(report), start_(std::chrono::steady_clock::now()) {}
+  StageTimer(PcaFitReport* report, Progress* progress)
+      : report_(report), progress_(progress), start_(std::chrono::steady_clock::now()) {}
   void Done(const std::string& stage) {
+    if (progress_) progress_->Tick();
     const auto now = std::chrono::steady_clock::now();
     const double s = std::chrono::duration<double>(now - start_).count();
     start_ = now;
@@ -68,6 +71,7 @@ class StageTimer {
 
  private:
   PcaFitReport* report_;
+  Progress* progress_;
   std::chrono::steady_clock::time_point start_;
 };
 
@@ -624,7 +628,10 @@ PcaModel FitPca(float* X, int64_t n, int64_t d, const PcaFitOptions& o, PcaFitRe
   PcaFitReport local;
   PcaFitReport& rep = report ? *report : local;
   rep = PcaFitReport{};
-  StageTimer timer(&rep);
+  // Stages: centring, then 3 (exact) or power_iterations + 5 (randomized), then the model.
+  Progress progress(fmt::format("PCA fit {} x {} -> {} (stages)", n, d, k),
+                    static_cast<size_t>(exact ? 5 : o.power_iterations + 7));
+  StageTimer timer(&rep, &progress);
 
   // Column means in double (sklearn's mean_ is their float32 rounding); also rejects non-finite input.
   std::vector<float> mean(static_cast<size_t>(d));

@@ -2,15 +2,16 @@
 
 #include <algorithm>
 
+#include "aggregate/vlad.h"
 #include "segments/grid_nearest.h"
-
+#include "segments/iou_filter.h"
 #include "util/error.h"
 
 namespace vpr {
 
 ImageDescriber::ImageDescriber(const DescribeOptions& options, const GridMapping& grid, const Vocabulary* vocab,
                                const PcaModel* pca, int feature_dim)
-    : options_(options), grid_(&grid), pca_(pca) {
+    : options_(options), grid_(&grid), pca_(pca), vocab_(vocab) {
   source_ = MakeRegionSource(options_.regions, grid, options_.local_count);
   aggregator_ = MakeAggregator(options_.aggregation, vocab, feature_dim);
   if (pca_) {
@@ -21,7 +22,11 @@ ImageDescriber::ImageDescriber(const DescribeOptions& options, const GridMapping
                      ? fmt::format(" (C*D = {}*{})", vocab->num_clusters, vocab->dim)
                      : std::string());
     // BLAS inside Apply runs on the calling worker thread only (the pipeline parallelises over images).
-    projector_ = std::make_unique<PcaProjector>(*pca_, options_.precision, 1);
+    if (options_.factorised && options_.aggregation.method == Aggregation::kVladHard && vocab)
+      factorised_ = std::make_unique<FactorisedVladProjector>(*pca_, vocab->num_clusters, vocab->dim,
+                                                              options_.precision);
+    else
+      projector_ = std::make_unique<PcaProjector>(*pca_, options_.precision, 1);
   }
 }
 
@@ -97,7 +102,17 @@ ImageDescription ImageDescriber::DescribeRaw(const RegionInput& in, const Featur
   ai.regions = &ss.grid;
   ai.masks = seg.pixel_masks();
   ai.expansion = &ss.order_adjacency;
-  out.raw = aggregator_->Aggregate(ai, keep_intermediates ? &out.labels : nullptr);
+  if (factorised_) {
+    // The projection comes from the assignment (Project); the VLADs are formed only as intermediates.
+    auto a = std::make_shared<AssignedFeatures>(AssignFeatures(features, *vocab_));
+    if (keep_intermediates) {
+      out.raw = HardVlad(*a, ss.grid);
+      out.labels = a->labels;
+    }
+    out.assigned = std::move(a);
+  } else {
+    out.raw = aggregator_->Aggregate(ai, keep_intermediates ? &out.labels : nullptr);
+  }
   // Object queries: the virtual segment's SuperSegment only; nearest_grid: the SuperSegments with a patch.
   const std::optional<std::vector<int>> rows = KeptRows(seg, ss);
   if (tables) {
@@ -108,10 +123,11 @@ ImageDescription ImageDescriber::DescribeRaw(const RegionInput& in, const Featur
     out.iou = MakeIouTable(px);
   }
   if (rows) {
-    out.raw = SelectMatrixRows(out.raw, raw_dim(), *rows);
+    if (!out.raw.empty()) out.raw = SelectMatrixRows(out.raw, raw_dim(), *rows);
     ss.grid = SelectRows(ss.grid, *rows);
   }
   out.num_segments = ss.grid.rows();
+  if (out.assigned) out.projection_regions = ss.grid;
   if (keep_intermediates) out.regions = std::move(ss.grid);
   return out;
 }
@@ -121,6 +137,24 @@ void ImageDescriber::Project(const std::vector<ImageDescription*>& images, bool 
   int64_t rows = 0;
   for (const ImageDescription* d : images) rows += d->num_segments;
   for (ImageDescription* d : images) d->descriptors.resize(static_cast<size_t>(d->num_segments) * out_dim());
+  if (factorised_) {
+    std::vector<FactorisedVladInput> in;
+    std::vector<float*> out;
+    for (ImageDescription* d : images) {
+      if (d->num_segments == 0) continue;
+      VPR_CHECK(d->assigned != nullptr, "image with {} segments has no assignment for the factorised projection",
+                d->num_segments);
+      in.push_back({d->assigned.get(), &d->projection_regions});
+      out.push_back(d->descriptors.data());
+    }
+    factorised_->Apply(in, out, /*l2_normalize=*/true);
+    for (ImageDescription* d : images) {
+      d->assigned.reset();
+      d->projection_regions = RegionSet();
+      if (!keep_raw) d->raw = std::vector<double>();
+    }
+    return;
+  }
   if (rows > 0 && projector_) {
     // The float64 descriptors are gathered into one batch (each image's copy is freed as it is gathered); the
     // projector centres in float64 and, for the float32 transform, rounds x - mean once to float32.

@@ -10,6 +10,7 @@
 
 #include "aggregate/aggregator.h"
 #include "aggregate/pca.h"
+#include "aggregate/vlad_pca.h"
 #include "aggregate/vocabulary.h"
 #include "io/caches.h"
 #include "segments/adjacency.h"
@@ -24,6 +25,8 @@ struct DescribeOptions {
   RegionOptions regions;
   AggregationOptions aggregation;
   PcaPrecision precision = PcaPrecision::kFloat64;  // PCA transform arithmetic
+  // vlad-hard with PCA: FactorisedVladProjector (no C*D VLADs formed); false: HardVlad, then PcaProjector.
+  bool factorised = true;
   // Paper 5.5 (database side): compute each image's IouTable (areas and pairwise intersections of its
   // SuperSegments, in pixels, or on the grid for sources without pixel masks). The filter itself runs per
   // cell after describing (IouFilterKept), so that every psi of a sweep shares the unfiltered descriptors.
@@ -36,6 +39,8 @@ struct ImageDescription {
   int num_segments = 0;
   int dim = 0;
   std::vector<float> descriptors;  // [S, dim]: what the index receives
+  // vlad-hard with PCA: FactorisedVladProjector (no C*D VLADs formed); false: HardVlad, then PcaProjector.
+  bool factorised = true;
   std::vector<double> raw;         // [S, raw_dim] before PCA (the aggregation's float64 output)
   std::optional<IouTable> iou;     // DescribeOptions::iou_tables: one row per descriptor
   // Intermediates, kept when asked (tests, diagnostics).
@@ -57,6 +62,7 @@ class ImageDescriber {
   const GridMapping& grid() const { return *grid_; }
   const DescribeOptions& options() const { return options_; }
   bool reads_masks() const { return options_.regions.ReadsMasks(); }
+  bool factorised() const { return factorised_ != nullptr; }  // projects with FactorisedVladProjector
   // Segments per image when they do not depend on the image (patches, local, global).
   std::optional<int> FixedCount() const { return source_->FixedCount(); }
 
@@ -81,9 +87,11 @@ class ImageDescriber {
   DescribeOptions options_;
   const GridMapping* grid_;
   const PcaModel* pca_;
+  const Vocabulary* vocab_;
   std::unique_ptr<RegionSource> source_;
   std::unique_ptr<Aggregator> aggregator_;
   std::unique_ptr<PcaProjector> projector_;
+  std::unique_ptr<FactorisedVladProjector> factorised_;
 };
 
 // Masks-only input for image `masks.image` (index 0): the common case in tests and benchmarks.

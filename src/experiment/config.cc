@@ -325,8 +325,14 @@ std::vector<ConfigField> BuildFields() {
                     VPR_REF(pca.fit.exact_max_dim), Spec().Prefix("x").Applies(PcaFits)));
   f.push_back(Field("pca.precision", "pca", "transform arithmetic: float64 (the reference's, exact parity) or float32 (about 2x faster)",
                     VPR_REF(pca.precision), Spec().Applies(pca_on)));
+  f.push_back(Field("pca.factorised", "pca",
+                    "vlad-hard: project the per-cluster residuals (fast, within 1e-6 in float64) or direct: form the VLADs, then PCA",
+                    VPR_REF(pca.factorised), Spec().Flags("", "direct").Applies([](const PipelineConfig& c) {
+                      return c.pca.enabled && c.aggregation.method == Aggregation::kVladHard;
+                    })));
   // ... retrieval groups.
-  f.push_back(Field("index.spec", "index", "exact flat L2 (faiss IndexFlatL2 semantics), or flann-kdtree:T:C, flann-kmeans:B:I:C, faiss-flat",
+  f.push_back(Field("index.spec", "index", "exact flat L2 (faiss IndexFlatL2 semantics), or flann-kdtree:T:C, flann-kmeans:B:I:C, faiss-flat, "
+                    "ivf-flat:NLIST:NPROBE, ivf-pq:NLIST:M:NBITS:NPROBE:RERANK, hnsw:M:EFC:EFS",
                     VPR_REF(index.spec)));
   f.push_back(Field("index.search_k", "index", "matches searched per query segment (the code searches 200)",
                     VPR_REF(index.search_k), Spec().Prefix("k")));
@@ -482,6 +488,7 @@ DescribeOptions PipelineConfig::DescribeFor(bool query) const {
   d.regions = regions;
   d.aggregation = aggregation;
   d.precision = pca.precision;
+  d.factorised = pca.factorised;
   if (regions.source == RegionSourceKind::kObject && !query) {
     // Table 4: the database is described like any SegVLAD database, or globally (Segment-to-Global).
     if (regions.object_query == ObjectQuery::kSegmentToGlobal) {
@@ -513,7 +520,9 @@ std::string PipelineConfig::PcaKey() const {
   const auto& g = Groups();
   const size_t vocab = std::find(g.begin(), g.end(), "vocab") - g.begin();
   return RenderGroups(*this, 0, vocab + 1) + "|pcafit=" +
-         RenderGroups(*this, vocab + 2, vocab + 3, [](const ConfigField& f) { return f.key != "pca.precision"; })
+         RenderGroups(*this, vocab + 2, vocab + 3, [](const ConfigField& f) {
+           return f.key != "pca.precision" && f.key != "pca.factorised";
+         })
              .substr(4);
 }
 

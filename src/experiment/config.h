@@ -30,6 +30,7 @@ struct PcaConfig {
   PcaFitOptions fit;
   int64_t max_samples = 50000;  // SPEC 1.4: per-image ratio min(1, max_samples / database segments)
   PcaPrecision precision = PcaPrecision::kFloat64;  // float64: the reference's arithmetic (exact parity)
+  bool factorised = true;  // vlad-hard: project per-cluster residuals (aggregate/vlad_pca.h); false: VLAD, then PCA
   bool operator==(const PcaConfig&) const = default;
 };
 

@@ -727,7 +727,10 @@ void IouFilterStage(Run& r) {
 void SearchStage(Run& r) {
   auto t0 = Clock::now();
   r.index = MakeIndex(r.cfg.index.spec, r.out.db.dim, r.threads);
-  r.index->Add(r.out.db.data.data(), r.out.db.segments());
+  {
+    Progress build(fmt::format("index build {}", r.index->name()), 1);  // a heartbeat line in logs
+    r.index->Add(r.out.db.data.data(), r.out.db.segments());
+  }
   if (!r.opt.keep_descriptors) r.out.db.data = std::vector<float>();  // the index holds its own copy
   r.times["index_build"] = Seconds(t0);
   const int k = r.cfg.index.search_k;
@@ -751,7 +754,7 @@ void SearchStage(Run& r) {
     }
   }
   if (!reused) {
-    SearchResult sr = r.index->Search(r.out.q.data.data(), r.out.q.segments(), k);
+    SearchResult sr = SearchWithProgress(*r.index, r.out.q.data.data(), r.out.q.segments(), k);
     m.labels = std::move(sr.labels);
     m.distances = std::move(sr.distances);
     r.search_seconds = Seconds(t0);

@@ -15,7 +15,7 @@ message(STATUS "vprbench: FLANN index ${flann_FOUND}")
 
 if(VPRBENCH_HAVE_FAISS)
   list(APPEND _search_sources faiss_index.cc)
-  list(APPEND _search_deps faiss)
+  list(APPEND _search_deps faiss vpr_aggregate)  # seeded k-means of the IVF centroids
   list(APPEND _search_defs VPRBENCH_HAVE_FAISS=1)
 endif()
 

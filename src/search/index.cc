@@ -1,5 +1,6 @@
 #include "search/index.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <limits>
@@ -7,6 +8,7 @@
 #include "search/flat_index.h"
 #include "search/flann_index.h"
 #include "util/error.h"
+#include "util/progress.h"
 #include "util/strings.h"
 
 #if VPRBENCH_HAVE_FAISS
@@ -62,6 +64,24 @@ SearchResult Index::SearchMatrix(std::span<const float> q, int64_t cols, int k) 
   return Search(q.data(), static_cast<int64_t>(q.size() / static_cast<size_t>(dim())), k);
 }
 
+SearchResult SearchWithProgress(const Index& index, const float* q, int64_t nq, int k, int64_t chunk) {
+  if (chunk < 1) ThrowConfig("SearchWithProgress: chunk must be >= 1, got {}", chunk);
+  if (nq <= chunk) {
+    Progress progress(fmt::format("search {}", index.name()), 1);  // a heartbeat line in logs
+    return index.Search(q, nq, k);
+  }
+  SearchResult all = SearchResult::Padded(nq, k);
+  Progress progress(fmt::format("search {} (queries)", index.name()), static_cast<size_t>(nq));
+  for (int64_t b = 0; b < nq; b += chunk) {
+    const int64_t n = std::min(chunk, nq - b);
+    const SearchResult r = index.Search(q + b * index.dim(), n, k);
+    std::copy(r.distances.begin(), r.distances.end(), all.distances.begin() + b * k);
+    std::copy(r.labels.begin(), r.labels.end(), all.labels.begin() + b * k);
+    progress.Tick(static_cast<size_t>(n));
+  }
+  return all;
+}
+
 bool HaveFlann() {
 #if VPRBENCH_HAVE_FLANN
   return true;
@@ -81,7 +101,8 @@ bool HaveFaiss() {
 namespace {
 
 constexpr const char* kKnownSpecs =
-    "flat, flann-kdtree:TREES:CHECKS, flann-kmeans:BRANCHING:ITERATIONS:CHECKS (optional :seed=N), faiss-flat";
+    "flat, flann-kdtree:TREES:CHECKS, flann-kmeans:BRANCHING:ITERATIONS:CHECKS, faiss-flat, ivf-flat:NLIST:NPROBE, "
+    "ivf-pq:NLIST:M:NBITS:NPROBE:RERANK, hnsw:M:EFC:EFS (optional :seed=N after the FLANN, IVF and HNSW specs)";
 
 int SpecInt(const std::string& spec, const std::string& field, const std::string& text) {
   int v = 0;
@@ -90,6 +111,13 @@ int SpecInt(const std::string& spec, const std::string& field, const std::string
     ThrowConfig("index spec '{}': {} must be a positive integer, got '{}'", spec, field, text);
   return v;
 }
+
+#if VPRBENCH_HAVE_FAISS
+int SpecCount(const std::string& spec, const std::string& field, const std::string& text) {
+  if (text == "0") return 0;
+  return SpecInt(spec, field, text);
+}
+#endif
 
 // "seed=N" as an optional last field of the FLANN specs.
 bool TakeSeed(const std::string& spec, std::vector<std::string>& parts, long* seed) {
@@ -131,6 +159,35 @@ std::unique_ptr<Index> MakeIndex(const std::string& spec, int dim, int threads) 
     return std::make_unique<FlannIndex>(dim, o);
 #else
     ThrowConfig("index spec '{}': this build has no FLANN (libflann-dev not found)", spec);
+#endif
+  }
+  if (kind == "ivf-flat" || kind == "ivf-pq" || kind == "hnsw") {
+#if VPRBENCH_HAVE_FAISS
+    FaissApproxOptions o;
+    o.threads = threads;
+    TakeSeed(spec, parts, &o.seed);
+    if (kind == "ivf-flat") {
+      if (parts.size() != 3) ThrowConfig("index spec '{}': expected ivf-flat:NLIST:NPROBE", spec);
+      o.nlist = SpecInt(spec, "NLIST", parts[1]);
+      o.nprobe = SpecInt(spec, "NPROBE", parts[2]);
+    } else if (kind == "ivf-pq") {
+      if (parts.size() != 6) ThrowConfig("index spec '{}': expected ivf-pq:NLIST:M:NBITS:NPROBE:RERANK", spec);
+      o.kind = FaissApproxOptions::Kind::kIvfPq;
+      o.nlist = SpecInt(spec, "NLIST", parts[1]);
+      o.m = SpecInt(spec, "M", parts[2]);
+      o.nbits = SpecInt(spec, "NBITS", parts[3]);
+      o.nprobe = SpecInt(spec, "NPROBE", parts[4]);
+      o.rerank = SpecCount(spec, "RERANK", parts[5]);
+    } else {
+      if (parts.size() != 4) ThrowConfig("index spec '{}': expected hnsw:M:EFC:EFS", spec);
+      o.kind = FaissApproxOptions::Kind::kHnsw;
+      o.hnsw_m = SpecInt(spec, "M", parts[1]);
+      o.ef_construction = SpecInt(spec, "EFC", parts[2]);
+      o.ef_search = SpecInt(spec, "EFS", parts[3]);
+    }
+    return std::make_unique<FaissApproxIndex>(dim, o);
+#else
+    ThrowConfig("index spec '{}': this build has no faiss (configure with libfaiss-dev installed)", spec);
 #endif
   }
   if (kind == "faiss-flat" && parts.size() == 1) {

@@ -4,6 +4,8 @@
 //   "flann-kdtree:TREES:CHECKS" FLANN randomized kd-trees (approximate), when FLANN is available
 //   "flann-kmeans:BRANCHING:ITERATIONS:CHECKS"  FLANN hierarchical k-means tree (approximate, seeded)
 //   "faiss-flat"                faiss::IndexFlatL2 (exact), when built with faiss
+//   "ivf-flat:NLIST:NPROBE", "ivf-pq:NLIST:M:NBITS:NPROBE:RERANK", "hnsw:M:EFC:EFS"  faiss approximate and
+//                               compressed indexes, seeded (search/faiss_index.h), when built with faiss
 #pragma once
 
 #include <cstdint>
@@ -50,6 +52,11 @@ class Index {
 // Builds an empty index from a spec string (see the top of this file). threads = 0: ResolveThreads().
 // Throws ConfigError naming the spec for unknown or malformed specs, and for kinds this build lacks.
 std::unique_ptr<Index> MakeIndex(const std::string& spec, int dim, int threads = 0);
+
+// index.Search in chunks of `chunk` queries with a progress line per chunk (util/progress.h): the same results
+// as one call for every index whose rows do not depend on query batches (all but faiss-flat, whose last bits
+// may differ for a final chunk of fewer than 20 queries). chunk is a multiple of the faiss query tiles.
+SearchResult SearchWithProgress(const Index& index, const float* q, int64_t nq, int k, int64_t chunk = 16384);
 
 // Whether this build has the optional back-ends.
 bool HaveFlann();

@@ -54,6 +54,7 @@ std::vector<PipelineConfig> Cases() {
   cases[4].pca.fit.oversamples = 12;
   cases[4].pca.fit.exact_max_dim = 100;
   cases[4].pca.fit.n_components = 32;
+  cases[4].pca.factorised = false;  // token `direct`
   cases[4].backbone = "dinov2_vitb14_nv";
   cases[4].ranking.top_k = 25;
   cases[5].regions.source = RegionSourceKind::kObject;
@@ -66,6 +67,7 @@ std::vector<PipelineConfig> Cases() {
   cases[8].aggregation.method = Aggregation::kGem;
   cases[8].aggregation.p = 4.5;
   cases[8].aggregation.gem_negatives = GemNegatives::kClamp;
+  cases[8].pca.factorised = false;  // vlad-hard only: normalised back to the default
   cases[9] = PipelineConfig::Defaults(RegionSourceKind::kPatches);
   cases[9].regions.patch_size = 16;
   cases[9].regions.order = 1;

@@ -195,5 +195,63 @@ TEST(PipelineParity, GlobalAnyLocBaseline) {
   for (int k = 0; k < 5; ++k) EXPECT_DOUBLE_EQ(out.recall.recall[k], ref[k]) << "AnyLoc R@" << k + 1;
 }
 
+// pca.factorised (the default) against the direct VLAD-then-PCA path on the fixture, with the reference's
+// PCA and with one fitted here: float64 descriptors within 1e-6 and identical matches, rankings and recall;
+// float32 within 1e-4 of the direct float64 path; the same numbers at 1 and 2 threads.
+TEST(FactorisedProjection, EqualsTheDirectOne) {
+  const auto& fx = test::ReferenceFixture::Get();
+  const fs::path tmp = test::TempDir();
+  for (int order : {1, 3}) {
+    for (bool fitted : {false, true}) {
+      SCOPED_TRACE(fmt::format("order {}, {} PCA", order, fitted ? "fitted" : "reference"));
+      PipelineConfig cfg;
+      cfg.vocabulary = fx.vocabulary.string();
+      cfg.regions.order = order;
+      cfg.pca.fit.n_components = 32;
+      if (!fitted) cfg.pca.model = ReferencePcaPickle(order, tmp).string();
+      cfg.eval.recall_at = {1, 2, 3, 4, 5};
+      auto run = [&](bool factorised, PcaPrecision precision, int threads) {
+        PipelineConfig c = cfg;
+        c.pca.factorised = factorised;
+        c.pca.precision = precision;
+        RunOptions opt;
+        opt.threads = threads;
+        return RunPipeline(FixtureDataset(), c, DatasetContext{}, opt);
+      };
+      const RunOutput direct = run(false, PcaPrecision::kFloat64, 2);
+      const RunOutput fact = run(true, PcaPrecision::kFloat64, 2), fact1 = run(true, PcaPrecision::kFloat64, 1);
+      const RunOutput fact32 = run(true, PcaPrecision::kFloat32, 2), fact32_1 = run(true, PcaPrecision::kFloat32, 1);
+      auto worst = [](const SplitDescriptors& a, const SplitDescriptors& b) {
+        EXPECT_EQ(a.data.size(), b.data.size());
+        double w = 0;
+        for (size_t i = 0; i < a.data.size() && i < b.data.size(); ++i)
+          w = std::max(w, double(std::abs(a.data[i] - b.data[i])));
+        return w;
+      };
+      EXPECT_LT(std::max(worst(fact.db, direct.db), worst(fact.q, direct.q)), 1e-6);
+      EXPECT_LT(std::max(worst(fact32.db, direct.db), worst(fact32.q, direct.q)), 1e-4);
+      // float64 agrees to far below float32 resolution; in float32 the two computations differ by rounding.
+      const RunOutput direct32 = run(false, PcaPrecision::kFloat32, 2);
+      EXPECT_NE(fact32.db.data, direct32.db.data) << "the factorised path is the one used";
+      EXPECT_EQ(fact.matches.labels, direct.matches.labels);
+      EXPECT_EQ(fact.ranking.images, direct.ranking.images);
+      EXPECT_EQ(fact32.ranking.images, direct.ranking.images);
+      for (int k = 0; k < 5; ++k) {
+        EXPECT_DOUBLE_EQ(fact.recall.recall[k], direct.recall.recall[k]) << "R@" << k + 1;
+        EXPECT_DOUBLE_EQ(fact32.recall.recall[k], direct.recall.recall[k]) << "R@" << k + 1;
+      }
+      EXPECT_EQ(fact.db.data, fact1.db.data) << "1 vs 2 threads";
+      EXPECT_EQ(fact.q.data, fact1.q.data) << "1 vs 2 threads";
+      EXPECT_EQ(fact32.db.data, fact32_1.db.data) << "1 vs 2 threads, float32";
+      EXPECT_EQ(fact.result["config"], cfg.CanonicalString());
+      PipelineConfig d = cfg;
+      d.pca.factorised = false;
+      EXPECT_NE(d.CanonicalString(), cfg.CanonicalString());
+      EXPECT_EQ(PipelineConfig::FromCanonicalString(d.CanonicalString()), d.Normalized());
+      EXPECT_EQ(d.PcaKey(), cfg.PcaKey()) << "the fit does not depend on the projection path";
+    }
+  }
+}
+
 }  // namespace
 }  // namespace vpr

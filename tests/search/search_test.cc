@@ -416,7 +416,7 @@ TEST(FlatL2Index, RestoresBlasThreadCount) {
 TEST(MakeIndex, ParsesSpecsAndRoundTripsNames) {
   EXPECT_EQ(MakeIndex("flat", 8)->name(), "flat");
   EXPECT_EQ(MakeIndex("flat", 8)->dim(), 8);
-  EXPECT_THROW_WITH(MakeIndex("hnsw:32", 8), "unknown index spec 'hnsw:32'", "flat");
+  EXPECT_THROW_WITH(MakeIndex("hnsw2:32", 8), "unknown index spec 'hnsw2:32'", "flat", "ivf-pq:NLIST:M:NBITS");
   EXPECT_THROW_WITH(MakeIndex("flat:3", 8), "unknown index spec 'flat:3'");
   EXPECT_THROW_WITH(MakeIndex("", 8), "unknown index spec ''");
   EXPECT_THROW_WITH(MakeIndex("flat", 0), "dimension must be >= 1");

@@ -1,0 +1,561 @@
+// bench_scale (issue 8), not a test: every stage of a Pitts30K cell (10,000 database and 6,816 query images,
+// about 871K / 592K SuperSegments, D = 1536, C = 32, PCA 49,152 -> 1,024, order 3) measured on this machine
+// at Pitts30K shapes, per image or per query, next to its bound (sgemm / dgemm rates and memcpy bandwidth
+// measured in the same run) and the ratio; then the full cell projected from the measured rates. The last
+// line reads `projected Pitts30K cell: X min (approximate index), Y min (exact search)`.
+//
+// Synthetic data only, under --data (default /tmp/vprbench-bench-scale, removed at exit): the pitts30k synth
+// preset for the per-image stages, and descriptors drawn like whitened, L2-normalised SegVLAD descriptors
+// (places of ~40 segments, identity covariance) for index build and search. --quick uses small samples
+// (< 2 minutes); the default sizes take tens of minutes. Every stage prints a line when it starts and
+// long loops print progress at least every 10 s.
+#include <cblas.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <random>
+
+#include "aggregate/pca.h"
+#include "aggregate/vlad.h"
+#include "aggregate/vlad_pca.h"
+#include "describe/describer.h"
+#include "rank/rank.h"
+#include "search/index.h"
+#include "synth/synth.h"
+#include "util/blas.h"
+#include "util/memory.h"
+#include "util/thread_pool.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+const Clock::time_point kStart = Clock::now();
+
+template <typename... A>
+void Say(const char* fmt, A... a) {
+  std::printf("[%7.1f s] ", Since(kStart));
+  std::printf(fmt, a...);
+  std::printf("\n");
+  std::fflush(stdout);
+}
+
+// A Pitts30K cell (paper): images, SuperSegments, dimensions.
+constexpr double kDbImages = 10000, kQueryImages = 6816, kDbSegments = 871000, kQuerySegments = 592000;
+constexpr int kDim = 1536, kClusters = 32, kComponents = 1024, kSearchK = 50;
+constexpr double kFitSamples = 50000, kFitDim = double(kClusters) * kDim;
+
+struct Rates {
+  double sgemm1 = 0, sgemm = 0, dgemm1 = 0, dgemm = 0, memcpy_gbs = 0;  // GFLOP/s; GB/s
+  int threads = 1;
+};
+
+template <typename T>
+double GemmRate(int m, int n, int k, int threads) {
+  std::vector<T> a(size_t(m) * k, T(0.5)), b(size_t(k) * n, T(0.25)), c(size_t(m) * n);
+  vpr::ScopedBlasThreads scope(threads);
+  double best = 1e30;
+  for (int r = 0; r < 4; ++r) {  // the first repetition warms up
+    const auto t = Clock::now();
+    if constexpr (std::is_same_v<T, float>)
+      cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, m, n, k, 1.0f, a.data(), k, b.data(), k, 0.0f, c.data(), n);
+    else
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasTrans, m, n, k, 1.0, a.data(), k, b.data(), k, 0.0, c.data(), n);
+    if (r > 0) best = std::min(best, Since(t));
+  }
+  return 2.0 * m * n * k / best / 1e9;
+}
+
+double MemcpyRate() {
+  const size_t bytes = size_t{256} << 20;
+  std::vector<char> a(bytes, 1), b(bytes, 0);
+  double best = 1e30;
+  for (int r = 0; r < 4; ++r) {
+    const auto t = Clock::now();
+    std::memcpy(b.data(), a.data(), bytes);
+    if (r > 0) best = std::min(best, Since(t));
+  }
+  return bytes / best / 1e9;
+}
+
+Rates MeasureRates(int threads) {
+  Say("measuring sgemm / dgemm rates and memcpy bandwidth");
+  Rates r;
+  r.threads = threads;
+  r.sgemm1 = GemmRate<float>(512, 1024, 2048, 1);
+  r.sgemm = GemmRate<float>(1024, 1024, 2048, threads);
+  r.dgemm1 = GemmRate<double>(512, 1024, 2048, 1);
+  r.dgemm = GemmRate<double>(1024, 1024, 2048, threads);
+  r.memcpy_gbs = MemcpyRate();
+  Say("sgemm %.1f GFLOP/s (1 thread %.1f), dgemm %.1f (1 thread %.1f), memcpy %.1f GB/s", r.sgemm, r.sgemm1, r.dgemm,
+      r.dgemm1, r.memcpy_gbs);
+  return r;
+}
+
+struct Row {
+  std::string stage, unit;
+  double measured = 0, bound = 0;  // in `unit`
+  std::string bound_of;
+};
+std::vector<Row> g_rows;
+
+void AddRow(std::string stage, double measured, double bound, std::string unit, std::string bound_of) {
+  g_rows.push_back({std::move(stage), std::move(unit), measured, bound, std::move(bound_of)});
+  const Row& r = g_rows.back();
+  Say("%s: %.3g %s (bound %.3g, %s; ratio %.2f)", r.stage.c_str(), r.measured, r.unit.c_str(), r.bound,
+      r.bound_of.c_str(), r.bound > 0 ? r.measured / r.bound : 0.0);
+}
+
+// A random whitened PCA of the right shape (timing does not depend on the values).
+vpr::PcaModel RandomPca(int64_t dim, int64_t k) {
+  vpr::PcaModel p;
+  p.n_components = k;
+  p.dim = dim;
+  p.mean.assign(dim, 0.001f);
+  p.components.resize(size_t(k) * dim);
+  vpr::GaussianStream g(7);
+  for (auto& c : p.components) c = static_cast<float>(g.Next() / std::sqrt(double(dim)));
+  p.explained_variance.assign(k, 1.0f);
+  p.solver = "random";
+  return p;
+}
+
+}  // namespace
+
+namespace {
+
+struct World {
+  vpr::synth::SynthOptions so;
+  vpr::synth::SynthSummary sum;
+  std::vector<vpr::ImageMasks> masks;
+  std::vector<vpr::FeatureGrid> feats;
+  double bytes_per_image = 0;  // masks + features as stored
+};
+
+World MakeWorld(int images, const vpr::fs::path& dir) {
+  World w;
+  w.so = vpr::synth::SynthOptions::Preset("pitts30k");
+  w.so.db = images;
+  w.so.queries = 1;
+  w.so.dim = kDim;
+  w.so.label_margin = 0;  // no redraws needed for timing
+  Say("synthesising %d pitts30k images (640x480, D = %d) under %s", images, kDim, dir.c_str());
+  w.sum = vpr::synth::WriteSynthDataset(w.so, dir);
+  Say("synthesised: %.1f masks per image, grid %dx%d, SAM %dx%d", w.sum.mean_masks, w.so.GridH(), w.so.GridW(),
+      w.so.SamHeight(), w.so.SamWidth());
+  return w;
+}
+
+// Reads every image once (masks + features, the pipeline's readers); returns seconds per image.
+double ReadAll(World& w) {
+  const vpr::MaskCache mc(w.sum.paths.db_masks);
+  const vpr::FeatureCache fc(w.sum.paths.db_features);
+  const std::vector<std::string> names = mc.ImageNames();
+  w.masks.clear();
+  w.feats.clear();
+  const auto t = Clock::now();
+  for (const auto& n : names) {
+    w.masks.push_back(mc.Read(n, false, w.so.SamHeight(), w.so.SamWidth()));
+    w.feats.push_back(fc.Read(n, w.so.GridH(), w.so.GridW(), kDim));
+  }
+  const double s = Since(t) / names.size();
+  double bytes = 0;
+  for (size_t i = 0; i < names.size(); ++i) bytes += w.masks[i].bits.size() + 4.0 * w.feats[i].data.size();
+  w.bytes_per_image = bytes / names.size();
+  return s;
+}
+
+struct Prepared {
+  std::vector<vpr::RegionSet> regions;
+  std::vector<vpr::AssignedFeatures> assigned;
+  double segments = 0, patches = 0;  // per image
+};
+
+constexpr size_t kGroup = 4;  // as experiment/pipeline.cc
+
+// Single-thread stage times (BLAS on one thread), each against its bound at the one-thread rates.
+void MeasureStages(const World& w, const Rates& r, const vpr::ImageDescriber& d, const vpr::Vocabulary& vocab,
+                   const vpr::PcaModel& pca) {
+  const vpr::ScopedBlasThreads one(1);
+  const size_t n = w.masks.size();
+  Prepared p;
+  auto t = Clock::now();
+  for (size_t i = 0; i < n; ++i) p.regions.push_back(d.Regions(vpr::MasksInput(w.masks[i])));
+  const double regions_s = Since(t) / n;
+  double mask_bytes = 0;
+  for (const auto& m : w.masks) mask_bytes += m.bits.size();
+  AddRow("regions (order 3)", 1e3 * regions_s, 1e3 * mask_bytes / n / (r.memcpy_gbs * 1e9), "ms/image",
+         "one pass over the masks at memcpy rate");
+  t = Clock::now();
+  for (size_t i = 0; i < n; ++i) p.assigned.push_back(vpr::AssignFeatures(w.feats[i], vocab));
+  const double assign_s = Since(t) / n;
+  for (size_t i = 0; i < n; ++i) {
+    p.segments += p.regions[i].rows();
+    p.patches += p.assigned[i].num_patches;
+  }
+  p.segments /= n;
+  p.patches /= n;
+  AddRow("assignment", 1e3 * assign_s, 1e3 * 2 * p.patches * kDim * kClusters / (r.sgemm1 * 1e9), "ms/image",
+         "N x D x C sgemm, 1 thread");
+  std::vector<std::vector<double>> vlad(n);
+  t = Clock::now();
+  for (size_t i = 0; i < n; ++i) vlad[i] = vpr::HardVlad(p.assigned[i], p.regions[i]);
+  const double vlad_s = Since(t) / n;
+  AddRow("aggregation (hard VLAD, f64)", 1e3 * vlad_s, 1e3 * 2 * p.segments * p.patches * kDim / (r.dgemm1 * 1e9),
+         "ms/image", "S x N x D dgemm, 1 thread");
+  const double v = double(kClusters) * kDim;
+  for (vpr::PcaPrecision prec : {vpr::PcaPrecision::kFloat64, vpr::PcaPrecision::kFloat32}) {
+    const bool f64 = prec == vpr::PcaPrecision::kFloat64;
+    const vpr::PcaProjector proj(pca, prec, 1);
+    t = Clock::now();
+    for (size_t g = 0; g < n; g += kGroup) {
+      std::vector<double> x;
+      for (size_t i = g; i < std::min(n, g + kGroup); ++i) x.insert(x.end(), vlad[i].begin(), vlad[i].end());
+      std::vector<float> y(x.size() / size_t(v) * kComponents);
+      proj.Apply(x.data(), int64_t(x.size() / size_t(v)), y.data(), true);
+    }
+    const double s = Since(t) / n;
+    AddRow(std::string("PCA projection, direct ") + (f64 ? "f64" : "f32"), 1e3 * s,
+           1e3 * 2 * p.segments * v * kComponents / ((f64 ? r.dgemm1 : r.sgemm1) * 1e9), "ms/image",
+           std::string("S x C*D x d ") + (f64 ? "dgemm" : "sgemm") + ", 1 thread");
+  }
+  vlad.clear();
+  for (vpr::PcaPrecision prec : {vpr::PcaPrecision::kFloat64, vpr::PcaPrecision::kFloat32}) {
+    const bool f64 = prec == vpr::PcaPrecision::kFloat64;
+    const vpr::FactorisedVladProjector fp(pca, kClusters, kDim, prec);
+    t = Clock::now();
+    for (size_t g = 0; g < n; g += kGroup) {
+      std::vector<vpr::FactorisedVladInput> in;
+      std::vector<std::vector<float>> y;
+      std::vector<float*> out;
+      for (size_t i = g; i < std::min(n, g + kGroup); ++i) {
+        in.push_back({&p.assigned[i], &p.regions[i]});
+        y.emplace_back(size_t(p.regions[i].rows()) * kComponents);
+      }
+      for (auto& yi : y) out.push_back(yi.data());
+      fp.Apply(in, out);
+    }
+    const double s = Since(t) / n;
+    const double flops = vpr::FactorisedVladProjector::Flops(int64_t(p.patches), int64_t(p.segments), kDim,
+                                                             kClusters, kComponents);
+    AddRow(std::string("aggregation + projection, factorised ") + (f64 ? "f64" : "f32"), 1e3 * s,
+           1e3 * flops / ((f64 ? r.dgemm1 : r.sgemm1) * 1e9), "ms/image",
+           std::string("N x D x d + S x N x d ") + (f64 ? "dgemm" : "sgemm") + ", 1 thread");
+  }
+}
+
+// The pipeline's own path (read, DescribeRaw, Project in groups of 4) on all threads: seconds per image.
+double PipelineThroughput(const World& w, const vpr::ImageDescriber& d, int threads) {
+  const vpr::MaskCache mc(w.sum.paths.db_masks);
+  const vpr::FeatureCache fc(w.sum.paths.db_features);
+  const std::vector<std::string> names = mc.ImageNames();
+  const vpr::ScopedBlasThreads one(1);
+  const auto t = Clock::now();
+  vpr::ParallelFor((names.size() + kGroup - 1) / kGroup, threads, [&](size_t g, int) {
+    std::vector<vpr::ImageDescription> group;
+    for (size_t i = g * kGroup; i < std::min(names.size(), (g + 1) * kGroup); ++i) {
+      const vpr::ImageMasks m = mc.Read(names[i], false, w.so.SamHeight(), w.so.SamWidth());
+      const vpr::FeatureGrid f = fc.Read(names[i], w.so.GridH(), w.so.GridW(), kDim);
+      group.push_back(d.DescribeRaw(vpr::MasksInput(m), f, false));
+    }
+    std::vector<vpr::ImageDescription*> ptrs;
+    for (auto& x : group) ptrs.push_back(&x);
+    d.Project(ptrs);
+  });
+  return Since(t) / names.size();
+}
+
+}  // namespace
+
+namespace {
+
+// Randomized PCA fit (the pipeline's solver and defaults): flops of its products at n x d -> k.
+struct FitCost {
+  double gemm = 0, qr = 0, passes = 0;  // sgemm flops, float64 flops, bytes of memory passes
+};
+FitCost RandomizedFitCost(double n, double d, double k, int q) {
+  const double l = 2 * k;
+  FitCost c;
+  c.gemm = (2.0 * q + 2) * 2 * n * d * l;
+  c.qr = (q + 1.0) * 4 * n * l * l + q * 4 * d * l * l + 4 * d * l * l + 2 * d * l * k;
+  c.passes = 3 * n * d * 4;  // mean, centring (read + write)
+  return c;
+}
+double FitBound(const FitCost& c, const Rates& r) {
+  return c.gemm / (r.sgemm * 1e9) + c.qr / (r.dgemm * 1e9) + c.passes / (r.memcpy_gbs * 1e9);
+}
+
+// A reduced fit measured, the full one (50,000 x 49,152 -> 1,024) projected at the same ratio to its bound.
+double MeasureFit(int64_t n, int64_t d, int64_t k, const Rates& r) {
+  Say("PCA fit %lld x %lld -> %lld (randomized, q = 10)", (long long)n, (long long)d, (long long)k);
+  std::vector<float> x(size_t(n) * d);
+  vpr::ParallelFor(size_t(n), r.threads, [&](size_t i, int) {
+    vpr::GaussianStream g(vpr::DeriveSeed(11, i));
+    for (int64_t j = 0; j < d; ++j) x[i * d + j] = float(g.Next() / (1.0 + 0.01 * double(j)));  // decaying spectrum
+  });
+  vpr::PcaFitOptions o;
+  o.n_components = k;
+  o.solver = vpr::PcaSolver::kRandomized;
+  o.threads = r.threads;
+  const auto t = Clock::now();
+  vpr::FitPca(x.data(), n, d, o);
+  const double s = Since(t);
+  const double bound = FitBound(RandomizedFitCost(double(n), double(d), double(k), o.power_iterations), r);
+  AddRow("PCA fit " + std::to_string(n) + " x " + std::to_string(d) + " -> " + std::to_string(k), s, bound, "s",
+         "sgemm products + dgemm QR + memory passes");
+  const double full_bound = FitBound(RandomizedFitCost(kFitSamples, kFitDim, kComponents, o.power_iterations), r);
+  AddRow("PCA fit 50,000 x 49,152 -> 1,024 (projected)", s / bound * full_bound, full_bound, "s",
+         "same model at full size, same ratio");
+  return s / bound * full_bound;
+}
+
+// Descriptors like whitened, L2-normalised SegVLAD ones: places of 400 consecutive segments (a Pitts30K
+// place is seen by ~24 database images of ~87 SuperSegments), each made of objects of 20 segments (the
+// overlapping SuperSegments of one structure), x = normalise(c_place + 0.7 c_object + 0.5 noise), all
+// N(0, I); queries drawn the same way around random objects of random places.
+std::vector<float> Descriptors(int64_t n, int d, int64_t db_n, uint64_t seed, bool query, int threads) {
+  std::vector<float> x(size_t(n) * d);
+  const int64_t chunk = 4096, objects = std::max<int64_t>(1, db_n / 20);
+  vpr::ParallelFor(size_t((n + chunk - 1) / chunk), threads, [&](size_t c, int) {
+    vpr::GaussianStream g(vpr::DeriveSeed(seed, c));
+    for (int64_t i = int64_t(c) * chunk; i < std::min(n, int64_t(c + 1) * chunk); ++i) {
+      const uint64_t object = query ? vpr::DeriveSeed(seed + 1, uint64_t(i)) % uint64_t(objects) : uint64_t(i / 20);
+      vpr::GaussianStream gp(vpr::DeriveSeed(99, object / 20)), go(vpr::DeriveSeed(98, object));
+      double ss = 0;
+      float* row = x.data() + i * d;
+      for (int j = 0; j < d; ++j) {
+        const double v = gp.Next() + 0.7 * go.Next() + 0.5 * g.Next();
+        row[j] = float(v);
+        ss += v * v;
+      }
+      const float inv = float(1.0 / std::sqrt(ss));
+      for (int j = 0; j < d; ++j) row[j] *= inv;
+    }
+  });
+  return x;
+}
+
+double Recall(const vpr::SearchResult& approx, const vpr::SearchResult& exact) {
+  double hit = 0;
+  for (int64_t q = 0; q < exact.nq; ++q) {
+    std::vector<int64_t> e(exact.labels.begin() + q * exact.k, exact.labels.begin() + (q + 1) * exact.k);
+    std::sort(e.begin(), e.end());
+    for (int j = 0; j < approx.k; ++j) hit += std::binary_search(e.begin(), e.end(), approx.label(q, j));
+  }
+  return hit / double(exact.nq * exact.k);
+}
+
+}  // namespace
+
+namespace {
+
+// Work of an index kind at a size, in the units its time scales with (distance computations of d floats,
+// list entries, graph hops): build and search scale differently, so each is projected by its own ratio.
+struct Work {
+  double build = 0, search = 0;
+};
+
+Work IndexWork(const std::string& spec, double n, double nq, double d) {
+  std::vector<double> p;
+  const std::string kind = spec.substr(0, spec.find(':'));
+  for (size_t at = spec.find(':'); at != std::string::npos; at = spec.find(':', at + 1))
+    p.push_back(std::atof(spec.c_str() + at + 1));
+  const double log_n = std::log2(std::max(n, 2.0));
+  if (kind == "ivf-flat" || kind == "ivf-pq") {
+    const double nlist = p[0], nprobe = kind == "ivf-flat" ? p[1] : p[3];
+    const double train = 10 * std::min(n, 64 * nlist) * nlist * d;  // seeded k-means on a sample
+    const double list = n / nlist;
+    if (kind == "ivf-flat") return {train + n * nlist * d, nq * (nlist * d + nprobe * list * d)};
+    const double m = p[1], ksub = std::pow(2.0, p[2]), rerank = p[4];
+    return {train + n * nlist * d + 10 * std::min(n, 256 * ksub) * ksub * d + n * ksub * d,
+            nq * (nlist * d + nprobe * ksub * m + nprobe * list * m + rerank * d)};
+  }
+  if (kind == "hnsw") {
+    const double m = p[0], efc = p[1], efs = p[2];
+    return {n * efc * 2 * m * d * log_n, nq * efs * 2 * m * d * log_n};
+  }
+  if (kind == "flann-kdtree") return {n * log_n * p[0] * d, nq * p[1] * d * log_n};
+  if (kind == "flann-kmeans") return {n * d * p[0] * p[1] * log_n, nq * (p[2] + p[0] * log_n) * d};
+  return {n * d, nq * n * d};  // flat
+}
+
+// Storage of a spec at 871K x 1024: codes + ids + centroids + codebooks for the IVF indexes (their fixed
+// parts do not scale with n); `scaled` (the sample's bytes scaled by n) for the others.
+double FullStorage(const std::string& spec, double scaled) {
+  std::vector<double> p;
+  for (size_t at = spec.find(':'); at != std::string::npos; at = spec.find(':', at + 1))
+    p.push_back(std::atof(spec.c_str() + at + 1));
+  const double n = kDbSegments, d = kComponents;
+  if (spec.rfind("ivf-flat", 0) == 0) return n * (4 * d + 8) + p[0] * d * 4;
+  if (spec.rfind("ivf-pq", 0) == 0) return n * (p[1] * p[2] / 8 + 8) + p[0] * d * 4 + std::pow(2.0, p[2]) * d * 4;
+  return scaled;
+}
+
+struct IndexRow {
+  std::string spec, full_spec;
+  double build_s = 0, search_s = 0, recall = 0, storage = 0;        // measured at the sample size
+  double full_build_s = 0, full_search_s = 0, full_storage = 0;     // projected to Pitts30K
+};
+
+// Exact search (flat) and each approximate index on n x d descriptors with nq queries, then projected.
+std::vector<IndexRow> MeasureSearch(int64_t n, int64_t nq, const std::vector<std::pair<std::string, std::string>>& specs,
+                                    const Rates& r, double* exact_full_s, double* rank_s) {
+  const int d = kComponents;
+  Say("search: %lld database x %lld query descriptors, d = %d, k = %d", (long long)n, (long long)nq, d, kSearchK);
+  const std::vector<float> db = Descriptors(n, d, n, 5, false, r.threads);
+  const std::vector<float> q = Descriptors(nq, d, n, 6, true, r.threads);
+  Say("descriptors drawn (%.2f GB)", 4.0 * double(n + nq) * d / 1e9);
+  auto t = Clock::now();
+  auto flat = vpr::MakeIndex("flat", d, r.threads);
+  flat->Add(db.data(), n);
+  const double flat_build = Since(t);
+  t = Clock::now();
+  const vpr::SearchResult exact = flat->Search(q.data(), nq, kSearchK);
+  const double flat_search = Since(t);
+  const double bound = 2.0 * double(n) * double(nq) * d / (r.sgemm * 1e9);
+  AddRow("exact search " + std::to_string(n) + " x " + std::to_string(nq), flat_search, bound, "s", "sgemm");
+  const double scale = kDbSegments / double(n) * kQuerySegments / double(nq);
+  *exact_full_s = flat_search * scale + flat_build * kDbSegments / double(n);
+  AddRow("exact search 871K x 592K (projected)", flat_search * scale, bound * scale, "s", "sgemm, 1.06e15 flop");
+  // Ranking: query images of 87 segments, database images of 87.
+  vpr::SegmentMatches m;
+  m.rows = nq;
+  m.k = kSearchK;
+  m.labels = exact.labels;
+  m.distances = exact.distances;
+  std::vector<int64_t> offsets, image_of(static_cast<size_t>(n));
+  for (int64_t i = 0; i <= nq; i += 87) offsets.push_back(i);
+  if (offsets.back() != nq) offsets.push_back(nq);
+  for (int64_t i = 0; i < n; ++i) image_of[i] = i / 87;
+  t = Clock::now();
+  vpr::RankImages(m, offsets, image_of, vpr::RankingOptions{});
+  *rank_s = Since(t) / double(offsets.size() - 1);
+  AddRow("ranking (simw, K' = 50)", 1e3 * *rank_s, 1e3 * 87.0 * kSearchK * 16 / (r.memcpy_gbs * 1e9), "ms/query",
+         "one pass over its matches");
+  std::vector<IndexRow> rows;
+  for (const auto& [spec, full_spec] : specs) {
+    IndexRow row{spec, full_spec};
+    Say("index %s: building", spec.c_str());
+    t = Clock::now();
+    auto idx = vpr::MakeIndex(spec, d, r.threads);
+    idx->Add(db.data(), n);
+    row.build_s = Since(t);
+    Say("index %s: built in %.1f s, searching", spec.c_str(), row.build_s);
+    t = Clock::now();
+    const vpr::SearchResult res = idx->Search(q.data(), nq, kSearchK);
+    row.search_s = Since(t);
+    row.recall = Recall(res, exact);
+    row.storage = double(idx->StorageBytes());
+    const Work w = IndexWork(spec, double(n), double(nq), d), wf = IndexWork(full_spec, kDbSegments, kQuerySegments, d);
+    row.full_build_s = row.build_s * wf.build / w.build;
+    row.full_search_s = row.search_s * wf.search / w.search;
+    row.full_storage = FullStorage(full_spec, row.storage * kDbSegments / double(n));
+    Say("index %s: search %.2f s, recall@%d %.4f, storage %.1f MB; projected as %s: build %.0f s, search %.0f s",
+        spec.c_str(), row.search_s, kSearchK, row.recall, row.storage / 1e6, full_spec.c_str(), row.full_build_s,
+        row.full_search_s);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+void PrintTables(const Rates& r, const std::vector<IndexRow>& idx) {
+  std::printf("\nsgemm %.1f GFLOP/s (1 thread %.1f), dgemm %.1f GFLOP/s (1 thread %.1f), memcpy %.1f GB/s, %d threads\n\n",
+              r.sgemm, r.sgemm1, r.dgemm, r.dgemm1, r.memcpy_gbs, r.threads);
+  std::printf("| stage | measured | bound | ratio | bound of |\n|---|---:|---:|---:|---|\n");
+  for (const Row& x : g_rows)
+    std::printf("| %s | %.3g %s | %.3g %s | %.2f | %s |\n", x.stage.c_str(), x.measured, x.unit.c_str(), x.bound,
+                x.unit.c_str(), x.bound > 0 ? x.measured / x.bound : 0.0, x.bound_of.c_str());
+  if (idx.empty()) return;
+  std::printf("\n| index (sample) | build s | search s | recall@%d vs exact | storage MB | projected as | build s | "
+              "search s | storage GB |\n|---|---:|---:|---:|---:|---|---:|---:|---:|\n", kSearchK);
+  for (const IndexRow& x : idx)
+    std::printf("| %s | %.2f | %.2f | %.4f | %.1f | %s | %.0f | %.0f | %.3f |\n", x.spec.c_str(), x.build_s, x.search_s,
+                x.recall, x.storage / 1e6, x.full_spec.c_str(), x.full_build_s, x.full_search_s, x.full_storage / 1e9);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"bench_scale: every stage of a Pitts30K cell vs its bound, and the projected cell time"};
+  bool quick = false;
+  int threads = 0, images = 0;
+  int64_t db = 0, queries = 0;
+  std::string data = "/tmp/vprbench-bench-scale";
+  app.add_flag("--quick", quick, "Small samples (under 2 minutes)");
+  app.add_option("--threads", threads, "Threads (default: all cores)");
+  app.add_option("--images", images, "Images for the per-image stages (default 200, --quick 12)");
+  app.add_option("--db", db, "Database descriptors for the search stage (default 871000, --quick 20000)");
+  app.add_option("--queries", queries, "Query descriptors searched (default 20000, --quick 1000)");
+  app.add_option("--data", data, "Folder for the synthetic caches (removed at exit)");
+  CLI11_PARSE(app, argc, argv);
+  vpr::KeepFreedMemory();
+  threads = vpr::ResolveThreads(threads);
+  if (images == 0) images = quick ? 8 : 200;
+  if (db == 0) db = quick ? 20000 : 871000;
+  if (queries == 0) queries = quick ? 1000 : 20000;
+  const Rates rates = MeasureRates(threads);
+
+  World w = MakeWorld(images, data);
+  const double read_s = ReadAll(w);
+  AddRow("read (masks + features)", 1e3 * read_s, 1e3 * w.bytes_per_image / (rates.memcpy_gbs * 1e9), "ms/image",
+         "its bytes at memcpy rate");
+  const vpr::Vocabulary vocab = vpr::Vocabulary::Load(w.sum.paths.vocabulary);
+  const vpr::PcaModel pca = RandomPca(int64_t(kClusters) * kDim, kComponents);
+  const vpr::GridMapping grid(w.so.width, w.so.height, w.so.SamWidth(), w.so.SamHeight());
+  vpr::DescribeOptions direct;
+  direct.regions.order = 3;
+  direct.factorised = false;
+  vpr::DescribeOptions fact = direct;
+  fact.factorised = true;
+  const vpr::ImageDescriber d_direct(direct, grid, &vocab, &pca, kDim), d_fact(fact, grid, &vocab, &pca, kDim);
+  MeasureStages(w, rates, d_direct, vocab, pca);
+  Say("pipeline throughput on %d threads (read + describe + project, groups of 4)", threads);
+  const double pipe_direct = PipelineThroughput(w, d_direct, threads);
+  const double pipe_fact = PipelineThroughput(w, d_fact, threads);
+  AddRow("describe, pipeline, direct f64 (all threads)", 1e3 * pipe_direct, 0, "ms/image", "-");
+  AddRow("describe, pipeline, factorised f64 (all threads)", 1e3 * pipe_fact, 0, "ms/image", "-");
+  // The PCA training sample describes every database image without PCA (SPEC 1.4's per-image ratio).
+  const vpr::ImageDescriber d_raw(direct, grid, &vocab, nullptr, kDim);
+  const double pipe_raw = PipelineThroughput(w, d_raw, threads);
+  AddRow("PCA sampling (describe without PCA, all threads)", 1e3 * pipe_raw, 0, "ms/image", "-");
+  w = World{};
+  vpr::fs::remove_all(data);
+
+  const double fit_s = quick ? MeasureFit(1024, 8192, 128, rates) : MeasureFit(4096, int64_t(kFitDim), kComponents, rates);
+  // Each approximate index measured on the sample, projected as the spec it stands for at full size (same
+  // vectors per inverted list and the same fraction of lists probed); at full size measured as itself.
+  std::vector<std::pair<std::string, std::string>> specs;
+  if (db < 200000)
+    specs = {{"ivf-flat:128:8", "ivf-flat:1024:64"},
+             {"ivf-pq:128:64:8:8:200", "ivf-pq:1024:64:8:64:200"},
+             {"ivf-pq:128:64:8:4:100", "ivf-pq:1024:64:8:32:100"},
+             {"hnsw:16:40:64", "hnsw:16:40:64"},
+             {"flann-kmeans:32:5:512", "flann-kmeans:32:5:512"}};
+  else
+    specs = {{"ivf-pq:1024:64:8:32:100", "ivf-pq:1024:64:8:32:100"}, {"ivf-flat:1024:64", "ivf-flat:1024:64"}};
+  if (!vpr::HaveFaiss()) specs.clear();
+  double exact_s = 0, rank_s = 0;
+  const std::vector<IndexRow> idx = MeasureSearch(db, queries, specs, rates, &exact_s, &rank_s);
+  PrintTables(rates, idx);
+
+  const double images_s = (kDbImages + kQueryImages) * pipe_fact + kDbImages * pipe_raw;
+  const double common = images_s + fit_s + kQueryImages * rank_s;
+  double approx_s = exact_s;
+  std::string approx_name = "none meets recall 0.9: exact";
+  for (const IndexRow& x : idx)
+    if (x.recall >= 0.9 && x.full_build_s + x.full_search_s < approx_s) {
+      approx_s = x.full_build_s + x.full_search_s;
+      approx_name = x.full_spec;
+    }
+  std::printf("\ncell: describe %.0f s (%.0f images x %.1f ms + PCA sampling %.0f x %.1f ms), PCA fit %.0f s, "
+              "ranking %.0f s, exact search %.0f s, best approximate index (recall >= 0.9): %s, %.0f s\n",
+              images_s, kDbImages + kQueryImages, 1e3 * pipe_fact, kDbImages, 1e3 * pipe_raw, fit_s,
+              kQueryImages * rank_s, exact_s, approx_name.c_str(), approx_s);
+  std::printf("projected Pitts30K cell: %.1f min (approximate index), %.1f min (exact search)\n",
+              (common + approx_s) / 60, (common + exact_s) / 60);
+  return 0;
+}

@@ -242,6 +242,37 @@ include:
     EXPECT_EQ(Normalized(resumed.results[i]).dump(), Normalized(ref.results[i]).dump()) << ref.results[i]["label"];
 }
 
+// --max-memory is checked for every cell to compute before any starts: a limit between the two cells' estimates
+// refuses the whole run, naming the cell that does not fit, and writes no result; a limit above both runs both.
+TEST(ExperimentRunner, MaxMemoryIsCheckedForEveryCellBeforeAnyStarts) {
+  const fs::path exp = WriteExperiment(R"(
+datasets: [pitts30k]
+methods: [{name: SegVLAD}]
+sweep:
+  regions.order: [0]
+include:
+  - {label: AnyLoc, regions.source: global, pca.enabled: false}
+)");
+  const fs::path out = Sub("out");
+  const ExperimentPlan plan = PlanExperiment(exp, Options(out));
+  ASSERT_EQ(plan.cells.size(), 2u);
+  RunOptions ro;
+  ro.threads = plan.threads;  // as RunExperiment estimates them (one job)
+  ro.work_dir = plan.work_dir;
+  std::vector<double> peaks;
+  for (const auto& c : plan.cells)
+    peaks.push_back(EstimateRunMemory(plan.datasets.at(c.dataset_key), c.cell.config, plan.ctx, ro).peak());
+  ASSERT_NE(peaks[0], peaks[1]);
+  const size_t big = peaks[0] > peaks[1] ? 0 : 1;
+  ExperimentRunOptions o = Options(out);
+  o.max_memory = static_cast<long long>((peaks[0] + peaks[1]) / 2);
+  const std::string who = "cell '" + plan.cells[big].cell.label + "'";
+  EXPECT_THROW_WITH(RunExperiment(plan, o), who.c_str(), "would need about", "not started");
+  for (const auto& c : plan.cells) EXPECT_FALSE(fs::exists(c.result_file)) << c.result_file;
+  o.max_memory = static_cast<long long>(std::max(peaks[0], peaks[1]) * 2);
+  EXPECT_EQ(RunExperiment(plan, o).computed, 2u);
+}
+
 TEST(ExperimentRunner, MissingDataIsListedPerDataset) {
   const fs::path exp = WriteExperiment("datasets: [pitts30k, baidu]\n");
   ExperimentRunOptions o;

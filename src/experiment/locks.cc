@@ -5,6 +5,8 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <csignal>
+#include <cstdio>
 #include <cstring>
 #include <ctime>
 
@@ -125,15 +127,25 @@ RunLock RunLock::Acquire(const fs::path& out_dir, Mode mode, const std::string& 
   // Who holds it: shared holders are the pieces of a sharded run, an exclusive one noted itself.
   const bool pieces = mode == Mode::kExclusive && TryFlock(fd, LOCK_SH);
   ::close(fd);
-  const std::string holder = pieces ? "the --shard pieces of a sharded run" : "another vprbench run: " + Holder(out_dir);
+  const std::string note = Holder(out_dir);
+  const std::string holder = pieces                      ? std::string("the --shard pieces of a sharded run")
+                             : note.rfind("pid ", 0) == 0 ? "another vprbench run: " + note
+                                                          : note;
   throw RunLockedError(fmt::format(
       "the output folder '{}' is in use by {}; wait for it to finish or give another --out (lock file '{}')",
       out_dir.string(), holder, file.string()));
 }
 
 std::string RunLock::Holder(const fs::path& out_dir) {
-  std::string s = FileLock::Holder(File(out_dir));
-  return s.empty() ? std::string("(holder unknown)") : s;
+  const std::string s = FileLock::Holder(File(out_dir));
+  // A note left by a finished run on this host while something else (not a vprbench run) holds the lock.
+  int pid = 0;
+  char host[256] = {}, noted[256] = {};
+  ::gethostname(host, sizeof(host) - 1);
+  if (std::sscanf(s.c_str(), "pid %d on host %255s", &pid, noted) == 2 && std::string(noted) == host && pid > 0 &&
+      ::kill(pid, 0) != 0 && errno == ESRCH)
+    return fmt::format("a process that left no note (the last note, '{}', is from a process that has ended)", s);
+  return s.empty() ? std::string("a process that left no note") : s;
 }
 
 RunLock::~RunLock() {

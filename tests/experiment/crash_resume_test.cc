@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -241,6 +242,22 @@ TEST(RunLock, ASecondPlainRunIsRefusedNamingTheHolder) {
   }
   const Exit e = Vprbench(config, out, dir / "after.log");  // released: the run goes ahead
   EXPECT_TRUE(e.Ok()) << e.log;
+}
+
+TEST(RunLock, AStaleNoteIsNotPassedOffAsTheHolder) {
+  const fs::path out = test::TempDir() / "out";
+  const pid_t child = ::fork();  // a pid that has ended
+  if (child == 0) ::_exit(0);
+  ::waitpid(child, nullptr, 0);
+  char host[256] = {};
+  ::gethostname(host, sizeof(host) - 1);
+  WriteFileAtomic(RunLock::File(out), fmt::format("pid {} on host {} since 2026-01-01T00:00:00Z (old)\n", child, host));
+  const int fd = ::open(RunLock::File(out).c_str(), O_RDONLY | O_CLOEXEC);  // another program holds it
+  ASSERT_EQ(::flock(fd, LOCK_EX), 0);
+  EXPECT_THROW_WITH(RunLock::Acquire(out, RunLock::Mode::kExclusive, "x"), "in use by a process that left no note",
+                    "is from a process that has ended");
+  ::close(fd);
+  EXPECT_NO_THROW(RunLock::Acquire(out, RunLock::Mode::kExclusive, "x"));
 }
 
 TEST(RunLock, PiecesShareTheFolderAndAPlainRunWaitsForThem) {

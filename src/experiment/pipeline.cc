@@ -936,7 +936,6 @@ void ResultStage(Run& r) {
   if (!r.opt.output.empty()) WriteSealedResult(r.opt.output, j);
 }
 
-
 // ---------------- memory estimate (--max-memory) ----------------
 
 // Segments of a split (before the IoU filter) and the most of one image: mask counts from the cache's index, or

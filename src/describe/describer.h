@@ -39,10 +39,12 @@ struct ImageDescription {
   int num_segments = 0;
   int dim = 0;
   std::vector<float> descriptors;  // [S, dim]: what the index receives
-  // vlad-hard with PCA: FactorisedVladProjector (no C*D VLADs formed); false: HardVlad, then PcaProjector.
-  bool factorised = true;
-  std::vector<double> raw;         // [S, raw_dim] before PCA (the aggregation's float64 output)
+  std::vector<double> raw;         // [S, raw_dim] before PCA (the aggregation's float64 output); empty on
+                                   // the factorised path unless intermediates are kept
   std::optional<IouTable> iou;     // DescribeOptions::iou_tables: one row per descriptor
+  // Factorised path: what Project needs instead of `raw` (the hard assignment, the kept SuperSegments).
+  std::shared_ptr<const AssignedFeatures> assigned;
+  RegionSet projection_regions;
   // Intermediates, kept when asked (tests, diagnostics).
   std::optional<Adjacency> adjacency;
   BoolMatrix order_adjacency;

@@ -237,9 +237,17 @@ CheckReport CheckLoadedDataset(const Dataset& ds, const DatasetContext& ctx, con
     } else {
       ++complete;
     }
+    // Masks of a backbone with its own sam_size (caches.B.sam_size) are checked at that size.
+    std::optional<Dataset> sized;
+    const Dataset* dm = &ds;
+    try {
+      dm = &WithMaskSize(ds, b, &sized);
+    } catch (const ConfigError& e) {
+      rep.Add(Severity::kError, fmt::format("backbone {}: {}", b, e.what()));
+    }
     std::optional<std::vector<std::string>> db_cache;
-    if (fs::exists(c.db_masks)) db_cache = CheckMasks(rep, ds, c.db_masks, ds.db_images, "database", o.deep);
-    if (fs::exists(c.q_masks)) CheckMasks(rep, ds, c.q_masks, ds.q_images, "query", o.deep);
+    if (fs::exists(c.db_masks)) db_cache = CheckMasks(rep, *dm, c.db_masks, ds.db_images, "database", o.deep);
+    if (fs::exists(c.q_masks)) CheckMasks(rep, *dm, c.q_masks, ds.q_images, "query", o.deep);
     if (fs::exists(c.db_features)) CheckFeatures(rep, ds, c.db_features, c, ds.db_images, "database", b, o.deep);
     if (fs::exists(c.q_features)) CheckFeatures(rep, ds, c.q_features, c, ds.q_images, "query", b, o.deep);
     if (db_cache) {

@@ -41,6 +41,18 @@ std::string GroundTruth::Describe() const {
 
 int64_t OoiObject::area() const { return std::count(mask.begin(), mask.end(), uint8_t{1}); }
 
+const Dataset& WithMaskSize(const Dataset& ds, const std::string& backbone, std::optional<Dataset>* storage) {
+  const CacheFiles& c = ds.Caches(backbone);
+  if (c.sam_width == 0 || (c.sam_width == ds.sam_width && c.sam_height == ds.sam_height)) return ds;
+  if (!ds.objects.empty())
+    ThrowConfig("dataset {}: backbone '{}' has masks at {}x{}, but the object annotations are rasterised at the "
+                "dataset's sam_size {}x{}", ds.name, backbone, c.sam_width, c.sam_height, ds.sam_width, ds.sam_height);
+  storage->emplace(ds);
+  (*storage)->sam_width = c.sam_width;
+  (*storage)->sam_height = c.sam_height;
+  return **storage;
+}
+
 const CacheFiles& Dataset::Caches(const std::string& backbone) const {
   auto it = caches.find(backbone);
   if (it != caches.end()) return it->second;
@@ -273,12 +285,18 @@ void ParseCaches(const YAML::Node& d, Dataset& ds, const std::string& where) {
     const std::string wb = where + ".caches." + b;
     if (!n.IsMap()) ThrowConfig("{}: expected a mapping of cache files", wb);
     static const std::set<std::string> keys = {"db_masks", "q_masks",  "db_features", "q_features",
-                                               "features_dataset", "pca_domain", "pca_map"};
+                                               "features_dataset", "pca_domain", "pca_map", "sam_size"};
     for (const auto& kv : n) {
       const std::string k = kv.first.as<std::string>();
       if (!keys.count(k))
         ThrowConfig("{}: unknown key '{}' (expected db_masks, q_masks, db_features, q_features, features_dataset, "
-                    "pca_domain, pca_map)", wb, k);
+                    "pca_domain, pca_map, sam_size)", wb, k);
+      if (k == "sam_size") {
+        const auto sam = SizeOr(n, "sam_size", {0, 0}, wb);  // [W, H], both positive
+        c.sam_width = sam[0];
+        c.sam_height = sam[1];
+        continue;
+      }
       const std::string v = kv.second.as<std::string>();
       if (k == "db_masks") c.db_masks = Under(ds.root, v);
       if (k == "q_masks") c.q_masks = Under(ds.root, v);

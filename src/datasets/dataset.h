@@ -50,6 +50,9 @@ struct CacheFiles {
   fs::path db_masks, q_masks, db_features, q_features;
   std::string features_dataset = "ift_dino";
   fs::path pca_domain, pca_map;
+  // Mask resolution of these masks caches when it is not the dataset's sam_size (`caches.B.sam_size`, e.g.
+  // FastSAM at 480x640 in supplementary table 10); 0 = the dataset's.
+  int sam_width = 0, sam_height = 0;
 };
 
 // An object-of-interest query (SPEC 2.1, Baidu OOI): one object in a query image, rasterised at the SAM
@@ -88,6 +91,11 @@ struct Dataset {
 
   const CacheFiles& Caches(const std::string& backbone) const;  // throws naming the known backbones
 };
+
+// The dataset as one backbone's caches see it: `ds` itself, or (when that backbone's masks have their own
+// sam_size) a copy in `storage` with that mask size. ConfigError for object-of-interest datasets, whose
+// annotations are rasterised at the dataset's sam_size.
+const Dataset& WithMaskSize(const Dataset& ds, const std::string& backbone, std::optional<Dataset>* storage);
 
 struct DatasetContext {
   fs::path data_root;        // $VPRBENCH_DATA or --data-root

@@ -1062,12 +1062,16 @@ ImageRange ShardRange(int64_t n, int index, int count) {
   return {edge(index), edge(index + 1)};
 }
 
-std::string RunIdentity(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx) {
+std::string RunIdentity(const Dataset& dataset, const PipelineConfig& cfg, const DatasetContext& ctx) {
+  std::optional<Dataset> sized;
+  const Dataset& ds = WithMaskSize(dataset, cfg.backbone, &sized);
   return RunIdOf(DatasetIdentity(ds, ds.Caches(cfg.backbone), ResolveInputs(ds, cfg, ctx)), ds, cfg);
 }
 
-CellArtefacts CellArtefactDirs(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx,
+CellArtefacts CellArtefactDirs(const Dataset& dataset, const PipelineConfig& cfg, const DatasetContext& ctx,
                               const fs::path& work_dir) {
+  std::optional<Dataset> sized;
+  const Dataset& ds = WithMaskSize(dataset, cfg.backbone, &sized);
   const InputFiles in = ResolveInputs(ds, cfg, ctx);
   const std::string identity = DatasetIdentity(ds, ds.Caches(cfg.backbone), in);
   return {work_dir / ds.name / HexKey(identity + "#" + cfg.DescriptorKey()),
@@ -1075,8 +1079,11 @@ CellArtefacts CellArtefactDirs(const Dataset& ds, const PipelineConfig& cfg, con
           in.descriptors};
 }
 
-RunOutput RunPipeline(const Dataset& ds, const PipelineConfig& cfg, const DatasetContext& ctx, const RunOptions& opt) {
+RunOutput RunPipeline(const Dataset& dataset, const PipelineConfig& cfg, const DatasetContext& ctx, const RunOptions& opt) {
   cfg.Check();
+  // A backbone whose masks have their own resolution (caches.B.sam_size) sees the dataset at that mask size.
+  std::optional<Dataset> sized;
+  const Dataset& ds = WithMaskSize(dataset, cfg.backbone, &sized);
   const auto t_total = Clock::now();
   Run r(ds, cfg, opt);
   r.threads = ResolveThreads(opt.threads);

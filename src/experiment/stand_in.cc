@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "io/caches.h"
 #include "io/pickle.h"
 #include "synth/images.h"
 #include "synth/synth.h"
@@ -110,6 +111,34 @@ std::vector<std::string> Names(const std::vector<synth::View>& views, bool by_se
 
 void WriteList(const fs::path& p, const std::vector<std::string>& names) { WriteFileAtomic(p, Join(names, "\n") + "\n"); }
 
+// The masks of `src` at `factor` times their resolution (nearest upsampling), written once beside it under a
+// temporary name and renamed into place: the stand-in of a masks cache at another resolution (supplementary
+// table 10's FastSAM 480x640 row).
+fs::path EnsureUpsampledMasks(const fs::path& src, int factor) {
+  const fs::path dst = src.parent_path() / fmt::format("{}_x{}.h5", src.stem().string(), factor);
+  if (fs::exists(dst)) return dst;
+  const fs::path tmp = src.parent_path() / fmt::format(".{}_x{}.{}.h5", src.stem().string(), factor, getpid());
+  {
+    const MaskCache in(src);
+    MaskCacheWriter out(tmp);
+    for (const auto& name : in.ImageNames()) {
+      const ImageMasks m = in.Read(name);
+      const int H = m.height * factor, W = m.width * factor;
+      std::vector<uint8_t> bits(m.count() * static_cast<size_t>(H) * W);
+      for (size_t s = 0; s < m.count(); ++s)
+        for (int r = 0; r < H; ++r)
+          for (int c = 0; c < W; ++c)
+            bits[(s * H + r) * W + c] = m.mask(s)[static_cast<size_t>(r / factor) * m.width + c / factor];
+      out.Add(name, H, W, bits);
+    }
+    out.Close();
+  }
+  std::error_code ec;
+  fs::rename(tmp, dst, ec);
+  if (ec) fs::remove(tmp, ec);  // another process won the race: its file is identical
+  return dst;
+}
+
 }  // namespace
 
 fs::path WriteStandIn(const YAML::Node& real, const DatasetContext& ctx, const StandInOptions& opt) {
@@ -144,6 +173,13 @@ fs::path WriteStandIn(const YAML::Node& real, const DatasetContext& ctx, const S
   for (const char* b : {"dinov2_vitb14_nv", "radio_v2", "fastsam"}) d["caches"][b] = YAML::Clone(files);
   d["db_dir"] = synth::DatabaseImageDir(w.dir).string();  // the false-colour pictures (synth/images.h)
   d["q_dir"] = synth::QueryImageDir(w.dir).string();
+  // A mask source at twice the SAM resolution (table 10's FastSAM 480x640 row): the world's masks upsampled.
+  YAML::Node hi = YAML::Clone(files);
+  hi["db_masks"] = EnsureUpsampledMasks(w.paths.db_masks, 2).string();
+  hi["q_masks"] = EnsureUpsampledMasks(w.paths.q_masks, 2).string();
+  hi["sam_size"].push_back(2 * so.SamWidth());
+  hi["sam_size"].push_back(2 * so.SamHeight());
+  d["caches"]["fastsam_480"] = hi;
   d["vocabulary"]["domain"] = w.paths.vocabulary.string();
   d["vocabulary"]["map"] = w.paths.vocabulary.string();
   d["queries_without_positives"] =

@@ -12,6 +12,7 @@
 #include "datasets/dataset.h"
 #include "aggregate/pooling.h"
 #include "experiment/pipeline.h"
+#include "io/caches.h"
 #include "segments/grid_nearest.h"
 #include "segments/region_source.h"
 #include "synth/synth.h"
@@ -258,6 +259,114 @@ TEST_F(Variants, PrecomputedGlobalDescriptorsAndTheOoiDataset) {
   o.regions.source = RegionSourceKind::kObject;
   const RunOutput r = Run(o, ooi);
   EXPECT_EQ(r.q.segments(), static_cast<int64_t>(ooi.q_images.size()));
+}
+
+// caches.B.sam_size: a backbone whose masks have their own resolution (table 10's FastSAM 480x640). The tiny
+// world's masks (112x84) upsampled 2x by nearest are 224x168, the DINO input size, so they map onto the grid
+// exactly as the originals do: same descriptors, but the result records the backbone's mask size.
+TEST_F(Variants, MasksAtTheirOwnResolutionFollowTheirSamSize) {
+  Dataset ds = Load();
+  CacheFiles hi = ds.Caches("dinov2_vitg14");
+  const fs::path dir = test::TempDir();
+  for (auto [from, to] : {std::pair{&hi.db_masks, dir / "db_x2.h5"}, std::pair{&hi.q_masks, dir / "q_x2.h5"}}) {
+    const MaskCache in(*from);
+    MaskCacheWriter out(to);
+    for (const auto& name : in.ImageNames()) {
+      const ImageMasks m = in.Read(name);
+      std::vector<uint8_t> bits(m.count() * 4 * m.height * m.width);
+      for (size_t k = 0; k < m.count(); ++k)
+        for (int r = 0; r < 2 * m.height; ++r)
+          for (int c = 0; c < 2 * m.width; ++c)
+            bits[(k * 2 * m.height + r) * 2 * m.width + c] = m.mask(k)[(r / 2) * m.width + c / 2];
+      out.Add(name, 2 * m.height, 2 * m.width, bits);
+    }
+    out.Close();
+    *from = to;
+  }
+  hi.sam_width = 2 * ds.sam_width;
+  hi.sam_height = 2 * ds.sam_height;
+  ds.caches["fastsam_x2"] = hi;
+  PipelineConfig c = Base();
+  c.regions.order = 1;
+  c.pca.enabled = false;
+  const RunOutput base = Run(c, ds);
+  c.backbone = "fastsam_x2";
+  const RunOutput x2 = Run(c, ds);
+  EXPECT_EQ(x2.db.data, base.db.data);
+  EXPECT_EQ(x2.q.data, base.q.data);
+  EXPECT_EQ(x2.result["dataset"]["sam_size"], (nlohmann::json{2 * ds.sam_width, 2 * ds.sam_height}));
+  EXPECT_EQ(base.result["dataset"]["sam_size"], (nlohmann::json{ds.sam_width, ds.sam_height}));
+  DatasetContext ctx;
+  ctx.data_root = *root_;
+  EXPECT_EQ(RunIdentity(ds, c, ctx), x2.result["run_id"]);  // the runner's identity is the pipeline's
+  // The same masks declared at the dataset's size are refused by the cache reader, naming the sizes.
+  ds.caches["fastsam_x2"].sam_width = 0;
+  EXPECT_THROW_WITH(Run(c, ds), "db_x2.h5");
+  // Object annotations are rasterised at the dataset's sam_size: refused.
+  Dataset ooi = LoadDatasetFile(*root_ / "dataset_ooi.yaml", ctx);
+  hi.sam_width = 2 * ooi.sam_width;
+  ooi.caches["fastsam_x2"] = hi;
+  PipelineConfig o = Base();
+  o.backbone = "fastsam_x2";
+  EXPECT_THROW_WITH(Run(o, ooi), "fastsam_x2", "object annotations");
+}
+
+// The descriptor key `caches.B.sam_size` is read and checked.
+TEST(DatasetCaches, BackboneSamSizeIsParsedAndChecked) {
+  const fs::path root = test::TempDir();
+  const std::string base = "name: x\nroot: .\nadapter: index-pairs\ndb_images: db.txt\nq_images: q.txt\n"
+                           "ground_truth: {}\ncaches:\n  fastsam_480:\n    db_masks: a.h5\n    q_masks: b.h5\n"
+                           "    db_features: c.h5\n    q_features: d.h5\n";
+  WriteFileAtomic(root / "db.txt", "a.jpg\n");
+  WriteFileAtomic(root / "q.txt", "a.jpg\n");
+  WriteFileAtomic(root / "x.yaml", base + "    sam_size: [640, 480]\n");
+  DatasetContext ctx;
+  ctx.data_root = root;
+  const Dataset ds = LoadDatasetFile(root / "x.yaml", ctx);
+  EXPECT_EQ(ds.Caches("fastsam_480").sam_width, 640);
+  EXPECT_EQ(ds.Caches("fastsam_480").sam_height, 480);
+  EXPECT_EQ(ds.Caches("dinov2_vitg14").sam_width, 0);  // the dataset's
+  WriteFileAtomic(root / "y.yaml", base + "    sam_size: [640, 0]\n");
+  EXPECT_THROW_WITH(LoadDatasetFile(root / "y.yaml", ctx), "caches.fastsam_480", "sam_size", "[640, 0] must be positive");
+}
+
+// Each database descriptor part is preceded by its IoU table part (experiment/iou_tables.h): a part without
+// its tables, or tables without their part (a kill between the two writes), is recomputed, and the results
+// equal those of the uninterrupted run.
+TEST_F(Variants, DescriptorPartsWithoutTheirTablesAreRecomputed) {
+  const Dataset ds = Load();
+  PipelineConfig c = Base();
+  c.iou_filter.psi = 0.5;
+  DatasetContext ctx;
+  ctx.data_root = *root_;
+  RunOptions o;
+  o.threads = 2;
+  o.work_dir = test::TempDir();
+  o.part_bytes = 16 << 10;  // several parts
+  const RunOutput first = RunPipeline(ds, c, ctx, o);
+  const fs::path dir = CellArtefactDirs(ds, c, ctx, o.work_dir).descriptors;
+  std::vector<fs::path> parts, extras;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string f = e.path().filename().string();
+    if (f.rfind("db-extra-", 0) == 0) {
+      extras.push_back(e.path());
+    } else if (f.rfind("db-", 0) == 0) {
+      parts.push_back(e.path());
+    }
+  }
+  std::sort(parts.begin(), parts.end());
+  std::sort(extras.begin(), extras.end());
+  ASSERT_GE(parts.size(), 3u);
+  ASSERT_EQ(extras.size(), parts.size());
+  fs::remove(parts[1]);   // tables without their descriptors
+  fs::remove(extras[2]);  // descriptors without their tables
+  const auto kept = fs::last_write_time(parts[0]);
+  const RunOutput again = RunPipeline(ds, c, ctx, o);
+  EXPECT_EQ(again.db.data, first.db.data);
+  EXPECT_EQ(again.db.offsets, first.db.offsets);
+  EXPECT_EQ(again.ranking.images, first.ranking.images);
+  EXPECT_TRUE(fs::exists(parts[1]) && fs::exists(extras[2]));
+  EXPECT_EQ(fs::last_write_time(parts[0]), kept);  // the complete pair before them was reused
 }
 
 TEST_F(Variants, MapVocabularyIsBuiltOnceAndReused) {

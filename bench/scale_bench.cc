@@ -28,6 +28,7 @@
 #include "synth/synth.h"
 #include "util/blas.h"
 #include "util/memory.h"
+#include "util/progress.h"
 #include "util/thread_pool.h"
 
 namespace {
@@ -95,6 +96,9 @@ Rates MeasureRates(int threads) {
       r.dgemm1, r.memcpy_gbs);
   return r;
 }
+
+// One-thread GEMM rate measured right before a stage (the machine is shared: rates drift during a run).
+double Rate1(bool f64) { return f64 ? GemmRate<double>(256, 1024, 2048, 1) : GemmRate<float>(256, 1024, 2048, 1); }
 
 struct Row {
   std::string stage, unit;
@@ -190,6 +194,7 @@ void MeasureStages(const World& w, const Rates& r, const vpr::ImageDescriber& d,
   for (const auto& m : w.masks) mask_bytes += m.bits.size();
   AddRow("regions (order 3)", 1e3 * regions_s, 1e3 * mask_bytes / n / (r.memcpy_gbs * 1e9), "ms/image",
          "one pass over the masks at memcpy rate");
+  const double s1 = Rate1(false);
   t = Clock::now();
   for (size_t i = 0; i < n; ++i) p.assigned.push_back(vpr::AssignFeatures(w.feats[i], vocab));
   const double assign_s = Since(t) / n;
@@ -199,18 +204,20 @@ void MeasureStages(const World& w, const Rates& r, const vpr::ImageDescriber& d,
   }
   p.segments /= n;
   p.patches /= n;
-  AddRow("assignment", 1e3 * assign_s, 1e3 * 2 * p.patches * kDim * kClusters / (r.sgemm1 * 1e9), "ms/image",
+  AddRow("assignment", 1e3 * assign_s, 1e3 * 2 * p.patches * kDim * kClusters / (s1 * 1e9), "ms/image",
          "N x D x C sgemm, 1 thread");
   std::vector<std::vector<double>> vlad(n);
+  const double d1 = Rate1(true);
   t = Clock::now();
   for (size_t i = 0; i < n; ++i) vlad[i] = vpr::HardVlad(p.assigned[i], p.regions[i]);
   const double vlad_s = Since(t) / n;
-  AddRow("aggregation (hard VLAD, f64)", 1e3 * vlad_s, 1e3 * 2 * p.segments * p.patches * kDim / (r.dgemm1 * 1e9),
+  AddRow("aggregation (hard VLAD, f64)", 1e3 * vlad_s, 1e3 * 2 * p.segments * p.patches * kDim / (d1 * 1e9),
          "ms/image", "S x N x D dgemm, 1 thread");
   const double v = double(kClusters) * kDim;
   for (vpr::PcaPrecision prec : {vpr::PcaPrecision::kFloat64, vpr::PcaPrecision::kFloat32}) {
     const bool f64 = prec == vpr::PcaPrecision::kFloat64;
     const vpr::PcaProjector proj(pca, prec, 1);
+    const double rate = Rate1(f64);
     t = Clock::now();
     for (size_t g = 0; g < n; g += kGroup) {
       std::vector<double> x;
@@ -220,13 +227,14 @@ void MeasureStages(const World& w, const Rates& r, const vpr::ImageDescriber& d,
     }
     const double s = Since(t) / n;
     AddRow(std::string("PCA projection, direct ") + (f64 ? "f64" : "f32"), 1e3 * s,
-           1e3 * 2 * p.segments * v * kComponents / ((f64 ? r.dgemm1 : r.sgemm1) * 1e9), "ms/image",
+           1e3 * 2 * p.segments * v * kComponents / (rate * 1e9), "ms/image",
            std::string("S x C*D x d ") + (f64 ? "dgemm" : "sgemm") + ", 1 thread");
   }
   vlad.clear();
   for (vpr::PcaPrecision prec : {vpr::PcaPrecision::kFloat64, vpr::PcaPrecision::kFloat32}) {
     const bool f64 = prec == vpr::PcaPrecision::kFloat64;
     const vpr::FactorisedVladProjector fp(pca, kClusters, kDim, prec);
+    const double rate = Rate1(f64);
     t = Clock::now();
     for (size_t g = 0; g < n; g += kGroup) {
       std::vector<vpr::FactorisedVladInput> in;
@@ -243,7 +251,7 @@ void MeasureStages(const World& w, const Rates& r, const vpr::ImageDescriber& d,
     const double flops = vpr::FactorisedVladProjector::Flops(int64_t(p.patches), int64_t(p.segments), kDim,
                                                              kClusters, kComponents);
     AddRow(std::string("aggregation + projection, factorised ") + (f64 ? "f64" : "f32"), 1e3 * s,
-           1e3 * flops / ((f64 ? r.dgemm1 : r.sgemm1) * 1e9), "ms/image",
+           1e3 * flops / (rate * 1e9), "ms/image",
            std::string("N x D x d + S x N x d ") + (f64 ? "dgemm" : "sgemm") + ", 1 thread");
   }
 }
@@ -414,7 +422,7 @@ std::vector<IndexRow> MeasureSearch(int64_t n, int64_t nq, const std::vector<std
   flat->Add(db.data(), n);
   const double flat_build = Since(t);
   t = Clock::now();
-  const vpr::SearchResult exact = flat->Search(q.data(), nq, kSearchK);
+  const vpr::SearchResult exact = vpr::SearchWithProgress(*flat, q.data(), nq, kSearchK);
   const double flat_search = Since(t);
   const double bound = 2.0 * double(n) * double(nq) * d / (r.sgemm * 1e9);
   AddRow("exact search " + std::to_string(n) + " x " + std::to_string(nq), flat_search, bound, "s", "sgemm");
@@ -442,11 +450,14 @@ std::vector<IndexRow> MeasureSearch(int64_t n, int64_t nq, const std::vector<std
     Say("index %s: building", spec.c_str());
     t = Clock::now();
     auto idx = vpr::MakeIndex(spec, d, r.threads);
-    idx->Add(db.data(), n);
+    {
+      vpr::Progress build("index build " + spec, 1);  // a line every 30 s in logs
+      idx->Add(db.data(), n);
+    }
     row.build_s = Since(t);
     Say("index %s: built in %.1f s, searching", spec.c_str(), row.build_s);
     t = Clock::now();
-    const vpr::SearchResult res = idx->Search(q.data(), nq, kSearchK);
+    const vpr::SearchResult res = vpr::SearchWithProgress(*idx, q.data(), nq, kSearchK);
     row.search_s = Since(t);
     row.recall = Recall(res, exact);
     row.storage = double(idx->StorageBytes());
@@ -488,14 +499,14 @@ int main(int argc, char** argv) {
   app.add_flag("--quick", quick, "Small samples (under 2 minutes)");
   app.add_option("--threads", threads, "Threads (default: all cores)");
   app.add_option("--images", images, "Images for the per-image stages (default 200, --quick 12)");
-  app.add_option("--db", db, "Database descriptors for the search stage (default 871000, --quick 20000)");
+  app.add_option("--db", db, "Database descriptors for the search stage (default 871000, --quick 10000)");
   app.add_option("--queries", queries, "Query descriptors searched (default 20000, --quick 1000)");
   app.add_option("--data", data, "Folder for the synthetic caches (removed at exit)");
   CLI11_PARSE(app, argc, argv);
   vpr::KeepFreedMemory();
   threads = vpr::ResolveThreads(threads);
   if (images == 0) images = quick ? 8 : 200;
-  if (db == 0) db = quick ? 20000 : 871000;
+  if (db == 0) db = quick ? 10000 : 871000;
   if (queries == 0) queries = quick ? 1000 : 20000;
   const Rates rates = MeasureRates(threads);
 
@@ -525,21 +536,24 @@ int main(int argc, char** argv) {
   w = World{};
   vpr::fs::remove_all(data);
 
-  const double fit_s = quick ? MeasureFit(1024, 8192, 128, rates) : MeasureFit(4096, int64_t(kFitDim), kComponents, rates);
-  // Each approximate index measured on the sample, projected as the spec it stands for at full size (same
-  // vectors per inverted list and the same fraction of lists probed); at full size measured as itself.
+  // Rates again right before each of the last stages (the machine is shared; they drift during a run).
+  const Rates fit_rates = MeasureRates(threads);
+  const double fit_s =
+      quick ? MeasureFit(1024, 8192, 128, fit_rates) : MeasureFit(4096, int64_t(kFitDim), kComponents, fit_rates);
+  // Each approximate index measured on the sample, projected as the spec it stands for at full size (the
+  // same fraction of inverted lists probed; IndexWork accounts for the longer lists); at full size measured
+  // as itself.
   std::vector<std::pair<std::string, std::string>> specs;
   if (db < 200000)
     specs = {{"ivf-flat:128:8", "ivf-flat:1024:64"},
              {"ivf-pq:128:64:8:8:200", "ivf-pq:1024:64:8:64:200"},
-             {"ivf-pq:128:64:8:4:100", "ivf-pq:1024:64:8:32:100"},
              {"hnsw:16:40:64", "hnsw:16:40:64"},
-             {"flann-kmeans:32:5:512", "flann-kmeans:32:5:512"}};
+             {"flann-kmeans:32:5:256", "flann-kmeans:32:5:256"}};
   else
     specs = {{"ivf-pq:1024:64:8:32:100", "ivf-pq:1024:64:8:32:100"}, {"ivf-flat:1024:64", "ivf-flat:1024:64"}};
   if (!vpr::HaveFaiss()) specs.clear();
   double exact_s = 0, rank_s = 0;
-  const std::vector<IndexRow> idx = MeasureSearch(db, queries, specs, rates, &exact_s, &rank_s);
+  const std::vector<IndexRow> idx = MeasureSearch(db, queries, specs, MeasureRates(threads), &exact_s, &rank_s);
   PrintTables(rates, idx);
 
   const double images_s = (kDbImages + kQueryImages) * pipe_fact + kDbImages * pipe_raw;

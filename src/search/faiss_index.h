@@ -66,7 +66,7 @@ struct FaissApproxOptions {
   int hnsw_m = 32, ef_construction = 40, ef_search = 64;
   long seed = 42;
   int threads = 0;           // 0 = ResolveThreads()
-  int64_t query_tile = 1024;  // queries per faiss call (bounds memory; never changes results)
+  int64_t query_tile = 256;  // queries per faiss call (bounds memory; never changes results)
   void Check(int dim) const;  // ConfigError naming the field and the spec
   std::string Spec() const;
 };

@@ -182,8 +182,9 @@ struct Prepared {
 constexpr size_t kGroup = 4;  // as experiment/pipeline.cc
 
 // Single-thread stage times (BLAS on one thread), each against its bound at the one-thread rates.
-void MeasureStages(const World& w, const Rates& r, const vpr::ImageDescriber& d, const vpr::Vocabulary& vocab,
-                   const vpr::PcaModel& pca) {
+// Returns the mean SuperSegments and patches per image.
+std::pair<double, double> MeasureStages(const World& w, const Rates& r, const vpr::ImageDescriber& d,
+                                        const vpr::Vocabulary& vocab, const vpr::PcaModel& pca) {
   const vpr::ScopedBlasThreads one(1);
   const size_t n = w.masks.size();
   Prepared p;
@@ -254,6 +255,7 @@ void MeasureStages(const World& w, const Rates& r, const vpr::ImageDescriber& d,
            1e3 * flops / (rate * 1e9), "ms/image",
            std::string("N x D x d + S x N x d ") + (f64 ? "dgemm" : "sgemm") + ", 1 thread");
   }
+  return {p.segments, p.patches};
 }
 
 // The pipeline's own path (read, DescribeRaw, Project in groups of 4) on all threads: seconds per image.
@@ -523,16 +525,31 @@ int main(int argc, char** argv) {
   vpr::DescribeOptions fact = direct;
   fact.factorised = true;
   const vpr::ImageDescriber d_direct(direct, grid, &vocab, &pca, kDim), d_fact(fact, grid, &vocab, &pca, kDim);
-  MeasureStages(w, rates, d_direct, vocab, pca);
+  const auto [segments, patches] = MeasureStages(w, rates, d_direct, vocab, pca);
   Say("pipeline throughput on %d threads (read + describe + project, groups of 4)", threads);
   const double pipe_direct = PipelineThroughput(w, d_direct, threads);
   const double pipe_fact = PipelineThroughput(w, d_fact, threads);
-  AddRow("describe, pipeline, direct f64 (all threads)", 1e3 * pipe_direct, 0, "ms/image", "-");
-  AddRow("describe, pipeline, factorised f64 (all threads)", 1e3 * pipe_fact, 0, "ms/image", "-");
+  // Bounds on all threads: the bytes read at memcpy rate over the threads, the assignment at the sgemm rate,
+  // the VLAD + PCA (direct) or factorised products at the dgemm rate.
+  const Rates now = MeasureRates(threads);
+  const double v = double(kClusters) * kDim;
+  const double io = (w.bytes_per_image / (now.memcpy_gbs * 1e9)) / threads,
+               assign = 2 * patches * kDim * kClusters / (now.sgemm * 1e9);
+  const double b_direct = io + assign + (2 * segments * patches * kDim + 2 * segments * v * kComponents) / (now.dgemm * 1e9);
+  const double b_fact =
+      io + assign +
+      vpr::FactorisedVladProjector::Flops(int64_t(patches), int64_t(segments), kDim, kClusters, kComponents) /
+          (now.dgemm * 1e9);
+  AddRow("describe, pipeline, direct f64 (all threads)", 1e3 * pipe_direct, 1e3 * b_direct, "ms/image",
+         "read at memcpy / threads + products at the all-thread rates");
+  AddRow("describe, pipeline, factorised f64 (all threads)", 1e3 * pipe_fact, 1e3 * b_fact, "ms/image",
+         "read at memcpy / threads + products at the all-thread rates");
   // The PCA training sample describes every database image without PCA (SPEC 1.4's per-image ratio).
   const vpr::ImageDescriber d_raw(direct, grid, &vocab, nullptr, kDim);
   const double pipe_raw = PipelineThroughput(w, d_raw, threads);
-  AddRow("PCA sampling (describe without PCA, all threads)", 1e3 * pipe_raw, 0, "ms/image", "-");
+  AddRow("PCA sampling (describe without PCA, all threads)", 1e3 * pipe_raw,
+         1e3 * (io + assign + 2 * segments * patches * kDim / (now.dgemm * 1e9)), "ms/image",
+         "read at memcpy / threads + assignment + VLAD at the all-thread rates");
   w = World{};
   vpr::fs::remove_all(data);
 

@@ -520,7 +520,11 @@ int64_t DatabaseSegments(const Run& r, const ImageDescriber& d) {
   const std::optional<int> fixed = d.FixedCount();
   if (fixed || !r.db_in.masks) return static_cast<int64_t>(fixed.value_or(1)) * static_cast<int64_t>(r.ds.db_images.size());
   int64_t total = 0;
-  for (const auto& name : r.ds.db_images) total += static_cast<int64_t>(r.db_in.masks->CountMasks(name));
+  Progress progress("counting database segments", r.ds.db_images.size());
+  for (const auto& name : r.ds.db_images) {
+    total += static_cast<int64_t>(r.db_in.masks->CountMasks(name));
+    progress.Tick();
+  }
   return total;
 }
 

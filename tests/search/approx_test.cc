@@ -84,10 +84,11 @@ TEST_P(Approx, MeetsItsRecallAndIsReproducible) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Specs, Approx,
+                         // Measured on this data: 1.0 for all but the codes-only PQ (0.665).
                          ::testing::Values(Case{"ivf-flat:64:64", 0.999},  // every list probed: exact
-                                           Case{"ivf-flat:64:8", 0.9}, Case{"ivf-pq:64:16:6:8:100", 0.9},
-                                           Case{"ivf-pq:64:16:6:8:0", 0.5}, Case{"hnsw:16:40:64", 0.95},
-                                           Case{"ivf-flat:64:8:seed=7", 0.9}),
+                                           Case{"ivf-flat:64:8", 0.99}, Case{"ivf-pq:64:16:6:8:100", 0.99},
+                                           Case{"ivf-pq:64:16:6:8:0", 0.6}, Case{"hnsw:16:40:64", 0.99},
+                                           Case{"ivf-flat:64:8:seed=7", 0.99}),
                          [](const auto& info) {
                            std::string s = info.param.spec;
                            for (char& c : s)

@@ -15,10 +15,21 @@ option(VPRBENCH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 option(VPRBENCH_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(VPRBENCH_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(VPRBENCH_WITH_FAISS "Use faiss (libfaiss-dev) in benchmarks and as an optional index" ON)
+# libFuzzer targets in fuzz/ (clang only; `make fuzz` configures build-fuzz/ with clang-14 and this option).
+option(VPRBENCH_FUZZ "Build the libFuzzer targets (clang, ASan + UBSan)" OFF)
 
 add_compile_options(-Wall -Wextra)
 if(VPRBENCH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(VPRBENCH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "VPRBENCH_FUZZ needs clang (e.g. -DCMAKE_CXX_COMPILER=clang++-14), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  # Every library is instrumented for coverage; the fuzz programs link libFuzzer's main (fuzz/CMakeLists.txt).
+  add_compile_options(-fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -31,6 +42,7 @@ set(VPRBENCH_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared")
 
 add_subdirectory(src)
 add_subdirectory(harness)
+add_subdirectory(fuzz)
 
 if(VPRBENCH_BUILD_TESTS)
   enable_testing()

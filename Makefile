@@ -8,13 +8,14 @@ DEMO_OUT   ?= demo-out
 
 # Debian 12 packages the build, the tests and the demo need (BUILD-NOTES.md); slurm-wlm and munge: the Slurm
 # tests start a single-node Slurm (tests/slurm/local_slurm.sh); libopencv-dev: pictures (src/viz, synthetic
-# images); chromium: the test that renders the HTML report headless.
+# images); chromium: the test that renders the HTML report headless; clang-14 and libclang-rt-14-dev: the
+# libFuzzer targets (make fuzz, make fuzz-smoke; the normal build uses gcc).
 DEB_PACKAGES = build-essential cmake pkg-config libeigen3-dev libhdf5-dev hdf5-tools libyaml-cpp-dev \
   googletest libgtest-dev libopenblas-dev libmatio-dev libcli11-dev nlohmann-json3-dev libfmt-dev \
   libfaiss-dev libflann-dev libqhull-dev zlib1g-dev gnuplot-nox \
-  slurm-wlm munge libopencv-dev chromium
+  slurm-wlm munge libopencv-dev chromium clang-14 libclang-rt-14-dev
 
-.PHONY: all deps configure build harness test demo tables bench sanitize clean
+.PHONY: all deps configure build harness test demo tables bench sanitize fuzz-build fuzz fuzz-smoke clean
 
 all: build
 
@@ -40,9 +41,27 @@ build: configure
 harness: configure
 	cmake --build $(BUILD) -j$(JOBS) --target vprbench
 
-# The whole GoogleTest suite through ctest.
+# The whole GoogleTest suite through ctest, then the fuzz smoke run.
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j$(JOBS)
+	$(MAKE) fuzz-smoke
+
+# libFuzzer targets (fuzz/, docs/robustness.md) in $(FUZZ_BUILD)/, built with clang-14, ASan and UBSan.
+# `make fuzz` runs each target for FUZZ_SECONDS; `make fuzz-smoke` (part of `make test`) for 20 s each,
+# seeded (FUZZ_SEED) and capped at FUZZ_SMOKE_RUNS executions, so a faster machine repeats known inputs.
+FUZZ_BUILD      ?= build-fuzz
+FUZZ_SECONDS    ?= 300
+FUZZ_SMOKE_RUNS ?= 100000
+fuzz-build: deps
+	cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang-14 \
+	  -DCMAKE_CXX_COMPILER=clang++-14 -DVPRBENCH_FUZZ=ON -DVPRBENCH_BUILD_TESTS=OFF -DVPRBENCH_BUILD_BENCH=OFF $(CMAKE_ARGS)
+	cmake --build $(FUZZ_BUILD) -j$(JOBS) --target fuzz_all
+
+fuzz: fuzz-build
+	fuzz/run.sh $(FUZZ_BUILD) $(FUZZ_SECONDS)
+
+fuzz-smoke: fuzz-build
+	fuzz/run.sh $(FUZZ_BUILD) 20 $(FUZZ_SMOKE_RUNS)
 
 # The quickstart experiment (experiments/quickstart.yaml) on its Pitts30K stand-in world: results, the
 # Markdown/LaTeX/CSV report and the plots in $(DEMO_OUT)/, then the HTML page (tables, plots, gallery), a
@@ -87,4 +106,4 @@ sanitize: deps
 	ctest --test-dir build-asan --output-on-failure -j$(JOBS)
 
 clean:
-	rm -rf $(BUILD) build-asan $(DEMO_OUT)
+	rm -rf $(BUILD) build-asan $(FUZZ_BUILD) $(DEMO_OUT)

@@ -496,10 +496,18 @@ YAML::Node ResolveDescriptor(const YAML::Node& node, const DatasetContext& ctx, 
 
 Dataset LoadDataset(const YAML::Node& node, const DatasetContext& ctx) {
   fs::path file;
-  const YAML::Node d = ResolveDescriptor(node, ctx, &file);
-  // An inline mapping that refines a file keeps that file as its descriptor (for the record), but the
-  // mapping's own keys apply.
-  return Parse(d, file, ctx);
+  try {
+    const YAML::Node d = ResolveDescriptor(node, ctx, &file);
+    // An inline mapping that refines a file keeps that file as its descriptor (for the record), but the
+    // mapping's own keys apply.
+    return Parse(d, file, ctx);
+  } catch (const YAML::Exception& e) {
+    // A value of the wrong type or form (e.g. a list where a string belongs), found by a yaml-cpp conversion.
+    const std::string where = !file.empty() ? file.string() : node.IsScalar() ? node.Scalar() : "(inline mapping)";
+    if (e.mark.is_null()) ThrowConfig("dataset descriptor {}: {} (a value of the wrong type or form)", where, e.msg);
+    ThrowConfig("dataset descriptor {}: line {}, column {}: {} (a value of the wrong type or form)", where,
+                e.mark.line + 1, e.mark.column + 1, e.msg);
+  }
 }
 
 Dataset LoadDatasetFile(const fs::path& yaml_path, const DatasetContext& ctx) {

@@ -5,7 +5,10 @@
 #include <cmath>
 #include <memory>
 
+#include "datasets/matfile_check.h"
+#include "io/hdf5.h"
 #include "util/error.h"
+#include "util/fs.h"
 
 namespace vpr::mat {
 namespace {
@@ -114,6 +117,9 @@ Value Convert(const matvar_t* v, const std::string& path) {
       }
       if (out.dims.size() != 2) ThrowInput("{}: char array of {} dimensions is not supported", path, out.dims.size());
       const size_t rows = out.dims[0], cols = out.dims[1];
+      if (!v->data || v->data_size <= 0 || v->nbytes / static_cast<size_t>(v->data_size) < n)
+        ThrowInput("{}: char array of {}x{} holds {} bytes of data ({} per char)", path, rows, cols, v->data ? v->nbytes : 0,
+                   v->data_size);
       for (size_t r = 0; r < rows; ++r) {
         std::string s;
         for (size_t c = 0; c < cols; ++c) {
@@ -141,6 +147,8 @@ Value Convert(const matvar_t* v, const std::string& path) {
   out.kind = Kind::kNumeric;
   out.numbers.resize(n);
   if (n && !v->data) ThrowInput("{}: array of {} elements has no data", path, n);
+  if (n && (v->data_size <= 0 || v->nbytes / static_cast<size_t>(v->data_size) < n))
+    ThrowInput("{}: array of {} elements holds {} bytes of data ({} per element)", path, n, v->nbytes, v->data_size);
   for (size_t i = 0; i < n; ++i) out.numbers[i] = NumberAt(v, i, path);
   return out;
 }
@@ -262,6 +270,8 @@ std::vector<int64_t> Value::Integers() const {
     const double x = n[i];
     if (!std::isfinite(x) || std::floor(x) != x)
       ThrowInput("{}: element {} is {}, expected an integer", path, i + 1, x);
+    constexpr double kLimit = 9223372036854775808.0;  // 2^63
+    if (x >= kLimit || x < -kLimit) ThrowInput("{}: element {} is {}, outside the 64-bit integer range", path, i + 1, x);
     out.push_back(static_cast<int64_t>(x));
   }
   return out;
@@ -310,6 +320,15 @@ Value Value::Struct(size_t rows, size_t cols, std::vector<std::string> fields, s
 
 File::File(const fs::path& path) : path_(path) {
   if (!fs::exists(path)) ThrowInput("MAT file {} does not exist", path.string());
+  // matio trusts the sizes a file declares: check the structure first (v7.3 files are HDF5 files).
+  const std::string bytes = ReadFile(path);
+  if (bytes.compare(0, 10, "MATLAB 7.3") == 0)
+    h5::CheckFileIsolated(path);
+  else if (bytes.compare(0, 10, "MATLAB 5.0") == 0)
+    CheckV5Structure(bytes, path.string());
+  else
+    ThrowInput("{} is not a MAT v5 or v7.3 file (its header does not start with 'MATLAB 5.0' or 'MATLAB 7.3'; "
+               "MAT v4 files are not supported)", path.string());
   mat_ = Mat_Open(path.c_str(), MAT_ACC_RDONLY);
   if (!mat_) ThrowInput("{} is not a MAT file matio can read (v4, v5, or v7.3 with HDF5)", path.string());
 }

@@ -1,6 +1,7 @@
 #include "experiment/experiment.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <set>
@@ -346,7 +347,8 @@ bool IsExperimentFile(const fs::path& file) {
   }
 }
 
-Experiment LoadExperiment(const fs::path& file) {
+namespace {
+Experiment LoadExperimentUnguarded(const fs::path& file) {
   YAML::Node doc;
   try {
     doc = YAML::LoadFile(file.string());
@@ -473,6 +475,16 @@ Experiment LoadExperiment(const fs::path& file) {
            DidYouMean(*k, report_keys));
   return e;
 }
+}  // namespace
+
+Experiment LoadExperiment(const fs::path& file) {
+  try {
+    return LoadExperimentUnguarded(file);
+  } catch (const YAML::Exception& e) {
+    // A value of the wrong type or form, found by a yaml-cpp conversion.
+    Fail(file, e.mark.is_null() ? 0 : e.mark.line + 1, "{} (a value of the wrong type or form)", e.msg);
+  }
+}
 
 std::string ExperimentCell::Value(const std::string& key) const {
   if (key == "method") return method;
@@ -594,8 +606,17 @@ std::vector<ExperimentCell> ExpandExperiment(const Experiment& e, const std::vec
     return std::optional<ExperimentCell>(std::move(c));
   };
 
+  // The cross product is counted before it is built: a short file can name billions of cells.
+  constexpr uint64_t kMaxCells = 100000;
+  uint64_t product = e.datasets.size() * methods.size();
+  for (const auto& a : e.axes)
+    if (__builtin_mul_overflow(product, a.values.size(), &product)) product = UINT64_MAX;
+  if (product > kMaxCells)
+    Fail(e.file, e.axes.empty() ? 0 : e.axes[0].line, "the experiment expands to {} cells, more than {} (datasets x "
+         "methods x axis values)", product == UINT64_MAX ? std::string("over 2^64") : std::to_string(product), kMaxCells);
   for (const auto& ds : e.datasets) {
     for (const auto& m : methods) {
+      if (product == 0) break;  // an axis without values: no cells
       // Cartesian product of the axes, first axis slowest.
       std::vector<size_t> idx(e.axes.size(), 0);
       for (bool more = true; more;) {

@@ -89,7 +89,8 @@ fs::path FromEnvOr(const char* var, const fs::path& fallback) {
 
 }  // namespace
 
-RunPlan PlanRunFile(const RunFileOptions& o) {
+namespace {
+RunPlan PlanRunFileUnguarded(const RunFileOptions& o) {
   const fs::path config_path = o.config;
   YAML::Node doc;
   try {
@@ -223,6 +224,18 @@ RunPlan PlanRunFile(const RunFileOptions& o) {
   }
   plan.ctx = ctx;
   return plan;
+}
+}  // namespace
+
+RunPlan PlanRunFile(const RunFileOptions& o) {
+  try {
+    return PlanRunFileUnguarded(o);
+  } catch (const YAML::Exception& e) {
+    // A value of the wrong type or form (e.g. `threads: [1]`), found by a yaml-cpp conversion.
+    if (e.mark.is_null()) ThrowConfig("'{}': {} (a value of the wrong type or form)", o.config, e.msg);
+    ThrowConfig("'{}': line {}, column {}: {} (a value of the wrong type or form)", o.config, e.mark.line + 1,
+                e.mark.column + 1, e.msg);
+  }
 }
 
 std::optional<nlohmann::ordered_json> CurrentResult(const RunPlan& plan, const RunFileCell& cell) {

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <functional>
 #include <numeric>
+#include <unordered_set>
 
 #include "util/error.h"
 #include "util/strings.h"
@@ -124,6 +125,7 @@ File File::OpenRead(const fs::path& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) ThrowInput("file not found: '{}'", path.string());
   if (fs::is_directory(path, ec)) ThrowInput("'{}' is a directory, expected an HDF5 file", path.string());
+  CheckFileIsolated(path);
   const auto size = fs::file_size(path, ec);
   const htri_t is_h5 = H5Fis_hdf5(path.c_str());
   if (is_h5 <= 0) {
@@ -207,6 +209,53 @@ std::vector<std::string> File::List(const std::string& group_path) const {
   return names;
 }
 
+namespace {
+struct WalkState {
+  std::vector<std::string> datasets;
+  std::unordered_set<haddr_t> seen;
+};
+
+herr_t VisitLink(hid_t group, const char* name, const H5L_info_t* link, void* data) {
+  auto* state = static_cast<WalkState*>(data);
+  if (link->type != H5L_TYPE_HARD) return 0;  // soft and external links point elsewhere
+  H5O_info_t info;
+  if (H5Oget_info_by_name2(group, name, &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0) return -1;
+  if (!state->seen.insert(info.addr).second) return 0;
+  if (info.type == H5O_TYPE_DATASET) state->datasets.emplace_back(name);
+  return 0;
+}
+}  // namespace
+
+std::vector<std::string> File::AllDatasets() const {
+  std::lock_guard<std::recursive_mutex> lock(Lock());
+  WalkState state;
+  H5O_info_t root;
+  if (H5Oget_info2(file_.get(), &root, H5O_INFO_BASIC) < 0) Fail("corrupt structure: cannot read the root group of", "/");
+  state.seen.insert(root.addr);
+  // H5Lvisit enters each group once (it guards against cycles); the callback keeps each dataset once.
+  if (H5Lvisit(file_.get(), H5_INDEX_NAME, H5_ITER_NATIVE, VisitLink, &state) < 0)
+    Fail("corrupt structure: cannot walk the groups and objects of", "/");
+  return state.datasets;
+}
+
+void CheckDeclaredShape(const DatasetInfo& info, const std::string& dataset_path, const fs::path& file) {
+  uint64_t n = 1, bytes = 0;
+  bool overflow = false;
+  for (int64_t d : info.dims) overflow |= d < 0 || __builtin_mul_overflow(n, static_cast<uint64_t>(d), &n);
+  overflow |= __builtin_mul_overflow(n, static_cast<uint64_t>(info.type_size), &bytes);
+  constexpr uint64_t kMax = uint64_t{1} << 62;
+  if (overflow || bytes > kMax)
+    ThrowInput("dataset '{}' in '{}' declares shape {} of {}-byte elements: the size overflows (corrupt header)",
+               dataset_path, file.string(), info.Describe(), info.type_size);
+  const bool must_store_all = !info.filtered;
+  constexpr uint64_t kDeflateRatio = 1032, kSlack = uint64_t{1} << 20;
+  if ((must_store_all && info.stored_bytes < bytes) ||
+      (!must_store_all && bytes / kDeflateRatio > info.stored_bytes + kSlack))
+    ThrowInput("dataset '{}' in '{}' declares shape {} ({} bytes) but the file stores {} bytes for it{}: truncated "
+               "or corrupt", dataset_path, file.string(), info.Describe(), bytes, info.stored_bytes,
+               must_store_all ? "" : " compressed");
+}
+
 Id File::OpenDataset(const std::string& dataset_path) const {
   if (!Exists(dataset_path)) Fail("dataset not found", dataset_path);
   Id d(H5Dopen2(file_.get(), dataset_path.c_str(), H5P_DEFAULT), H5Dclose);
@@ -231,6 +280,9 @@ DatasetInfo File::Info(const std::string& dataset_path) const {
   if (info.type_class == TypeClass::kInteger) info.is_signed = H5Tget_sign(type.get()) == H5T_SGN_2;
   Id plist(H5Dget_create_plist(d.get()), H5Pclose);
   info.chunked = plist.valid() && H5Pget_layout(plist.get()) == H5D_CHUNKED;
+  info.filtered = info.chunked && H5Pget_nfilters(plist.get()) > 0;
+  info.stored_bytes = H5Dget_storage_size(d.get());
+  CheckDeclaredShape(info, dataset_path, path_);
   return info;
 }
 

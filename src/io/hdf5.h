@@ -42,6 +42,8 @@ struct DatasetInfo {
   size_t type_size = 0;
   bool is_signed = true;
   bool chunked = false;
+  bool filtered = false;     // chunks pass through filters (deflate, shuffle, ...)
+  uint64_t stored_bytes = 0;  // bytes the file holds for the data (H5Dget_storage_size)
   int64_t num_elements() const;
   std::string Describe() const;  // e.g. "float32 [1, 1536, 34, 45]"
 };
@@ -60,6 +62,10 @@ class File {
   bool IsGroup(const std::string& obj_path) const;
   bool IsDataset(const std::string& obj_path) const;
   std::vector<std::string> List(const std::string& group_path) const;  // link names, HDF5 order
+  // Every dataset under the root, each object visited once (hard links may form cycles), depth first.
+  std::vector<std::string> AllDatasets() const;
+  // Shape and type. Throws InputError when the declared shape overflows or needs more bytes than the file
+  // stores for it (see CheckDeclaredShape), so no caller allocates what a corrupt header claims.
   DatasetInfo Info(const std::string& dataset_path) const;
 
   // Readers convert to the requested native type (HDF5 conversion); shapes are checked by callers.
@@ -97,6 +103,21 @@ class File {
   fs::path path_;
   Id file_;
 };
+
+// Throws InputError naming the file and the dataset when `info`'s element count or byte size overflows, or
+// when its data needs more bytes than are stored: contiguous and unfiltered data at least the declared size,
+// filtered (compressed) chunks at most deflate's best ratio (1032:1) plus 1 MiB.
+void CheckDeclaredShape(const DatasetInfo& info, const std::string& dataset_path, const fs::path& file);
+
+// Before this process first opens an HDF5 file (keyed by path, size, modification time and inode), a forked
+// child opens it and walks its structure: every group and dataset header, and every dataset's values for files
+// under 16 MiB. libhdf5 crashes on some corrupt files; a crash, a hang (VPRBENCH_H5_CHECK_TIMEOUT seconds,
+// default 120 plus 30 per GiB) or a structural error in the child becomes an InputError naming the file, and
+// this process never touches the file. Files of 16 MiB or more pass once per machine: a marker under
+// $XDG_CACHE_HOME/vprbench (else ~/.cache/vprbench) keeps the stamp. File::OpenRead calls it.
+void CheckFileIsolated(const fs::path& path);
+// What the child runs: opens the file and walks it in this process (throws InputError).
+void WalkFile(const fs::path& path, bool read_values);
 
 // h5py's chunk-shape heuristic (chunks=True), so files we write look like the ones the Python code wrote.
 std::vector<int64_t> GuessChunks(const std::vector<int64_t>& dims, size_t type_size);

@@ -187,7 +187,12 @@ class Unpickler {
     return n;
   }
 
+  // Limits far above what torch.save, sklearn and numpy pickles need, so a hostile file gets a named error
+  // instead of exhausting memory one opcode at a time.
+  static constexpr size_t kMaxStack = size_t{1} << 24, kMaxMarks = size_t{1} << 16, kMaxMemo = size_t{1} << 24;
+
   void Push(ValuePtr v, bool track = true) {
+    if (stack_.size() >= kMaxStack) Fail("more than {} values on the stack", kMaxStack);
     if (!track) foreign_.insert(v.get());
     else if (HasChildren(v->kind) && !foreign_.count(v.get())) built_.push_back(v);
     stack_.push_back(std::move(v));
@@ -292,7 +297,10 @@ class Unpickler {
     return v->s;
   }
 
-  void MemoPut(uint64_t key) { memo_[key] = Top(); }
+  void MemoPut(uint64_t key) {
+    if (memo_.size() >= kMaxMemo && !memo_.count(key)) Fail("more than {} memo entries", kMaxMemo);
+    memo_[key] = Top();
+  }
   void MemoGet(uint64_t key) {
     const auto it = memo_.find(key);
     if (it == memo_.end()) Fail("memo key {} was never stored", key);
@@ -694,6 +702,7 @@ class Unpickler {
         Length(ReadLE(8));  // frames are transparent; the length must fit in the data
         return;
       case kMark:
+        if (metastack_.size() >= kMaxMarks) Fail("MARKs nested more than {} deep", kMaxMarks);
         metastack_.push_back(std::move(stack_));
         stack_.clear();
         return;

@@ -131,15 +131,22 @@ TorchTensor LoadTorchTensor(const fs::path& path) {
     ThrowInput("{}: holds a {} (expected a single tensor as saved by torch.save(tensor, ...))", opt.source,
                v->kind == py::Kind::kObject ? v->object.module + "." + v->object.name : py::KindName(v->kind));
 
+  if (!v->object.args || v->object.args->items.size() < 4)
+    ThrowInput("{}: the tensor has {} rebuild arguments, expected (storage, storage_offset, size, stride, ...)",
+               opt.source, v->object.args ? v->object.args->items.size() : 0);
   const auto& args = v->object.args->items;  // storage, storage_offset, size, stride, ...
   const py::Value& storage = *args[0];
-  if (storage.kind != py::Kind::kObject || storage.object.module != "torch" || !FindStorageType(storage.object.name))
+  const auto* sargs = storage.object.args ? &storage.object.args->items : nullptr;
+  if (storage.kind != py::Kind::kObject || storage.object.module != "torch" || !FindStorageType(storage.object.name) ||
+      !sargs || sargs->size() != 2 || (*sargs)[0]->kind != py::Kind::kStr || (*sargs)[1]->kind != py::Kind::kInt ||
+      !storages.count((*sargs)[0]->s))
     ThrowInput("{}: tensor storage is not a persistent storage reference", opt.source);
   const StorageType& st = *FindStorageType(storage.object.name);
-  const std::string& key = storage.object.args->items[0]->s;
-  const int64_t numel = storage.object.args->items[1]->i;
+  const std::string& key = (*sargs)[0]->s;
+  const int64_t numel = (*sargs)[1]->i;
   const std::string& raw = storages.at(key);
-  if (numel < 0 || static_cast<uint64_t>(raw.size()) != static_cast<uint64_t>(numel) * st.elsize)
+  // numel is compared by division: a product could wrap around and match a short storage.
+  if (numel < 0 || raw.size() % st.elsize != 0 || static_cast<uint64_t>(numel) != raw.size() / st.elsize)
     ThrowInput("{}: storage '{}data/{}' has {} bytes, expected {} x {} ({}) = {}", file, prefix, key, raw.size(), numel,
                st.elsize, st.dtype, numel * st.elsize);
   const int64_t offset = args[1]->AsInt(opt.source + ": storage_offset");
@@ -158,6 +165,11 @@ TorchTensor LoadTorchTensor(const fs::path& path) {
     n *= t.shape[k];
     if (t.shape[k] > 0) max_index += (t.shape[k] - 1) * stride[k];
   }
+  // Stride-0 views (expand) may have more elements than their storage, but not gigabytes of them.
+  constexpr int64_t kMaxBroadcast = int64_t{1} << 28;
+  if (n > numel && n > kMaxBroadcast)
+    ThrowInput("{}: size {} has {} elements, more than its storage of {} and more than {}", opt.source, t.shape, n,
+               numel, kMaxBroadcast);
   if (n > 0 && (offset < 0 || max_index >= numel))
     ThrowInput("{}: size {}, stride {} and offset {} reach element {} of a storage of {}", opt.source, t.shape, stride,
                offset, max_index, numel);

@@ -5,4 +5,5 @@ target_include_directories(vpr_test_layouts PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} $
 
 vpr_add_test(test_datasets
   SOURCES rules_test.cc formats_test.cc dataset_test.cc adapters_test.cc check_test.cc reference_data_test.cc
-  DEPS vpr_datasets vpr_test_layouts nlohmann_json::nlohmann_json)
+          matfile_check_test.cc
+  DEPS vpr_datasets vpr_test_layouts nlohmann_json::nlohmann_json PkgConfig::MATIO)

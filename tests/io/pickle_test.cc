@@ -252,6 +252,13 @@ TEST(Unpickle, DeepNestingDoesNotOverflowTheStack) {
   EXPECT_THROW_WITH(Pickle(*v), "nested deeper");
 }
 
+TEST(Unpickle, MarksNestedBeyondTheLimitAreNamed) {
+  std::string p = "\x80\x02";
+  p.append(70000, '(');
+  p += '.';
+  EXPECT_THROW_WITH(U(p, "marks.pkl"), "marks.pkl", "MARKs nested more than 65536 deep");
+}
+
 TEST(Unpickle, ReferenceCycles) {
   // A list appended into itself through the memo: refused (and freed, which the sanitizer build checks).
   EXPECT_THROW_WITH(U(B("\x80\x02]q\x00h\x00" "a.")), "self-referential");

@@ -1,0 +1,21 @@
+# The fuzzed entry points (entries.h) are built in every build: tests/fuzz replays the kept findings through
+# them. The libFuzzer programs need clang: configure a separate build with -DVPRBENCH_FUZZ=ON (make fuzz).
+vpr_add_library(vpr_fuzz_entries SOURCES entries.cc DEPS vpr_io vpr_datasets vpr_experiment)
+target_include_directories(vpr_fuzz_entries PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
+if(VPRBENCH_FUZZ)
+  set(_targets pickle npy zip_torch sklearn_pca mat hdf5 dataset_yaml run_yaml experiment_yaml)
+  foreach(t ${_targets})
+    add_executable(fuzz_${t} fuzz_main.cc)
+    target_compile_definitions(fuzz_${t} PRIVATE VPRBENCH_FUZZ_TARGET="${t}")
+    target_link_libraries(fuzz_${t} PRIVATE vpr_fuzz_entries)
+    target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+  endforeach()
+  add_executable(fuzz_make_seeds make_seeds.cc)
+  target_link_libraries(fuzz_make_seeds PRIVATE vpr_io vpr_datasets PkgConfig::MATIO)
+  target_link_options(fuzz_make_seeds PRIVATE -fsanitize=fuzzer-no-link)
+  add_custom_target(fuzz_all DEPENDS fuzz_make_seeds)
+  foreach(t ${_targets})
+    add_dependencies(fuzz_all fuzz_${t})
+  endforeach()
+endif()

@@ -9,6 +9,10 @@ target_compile_definitions(vpr_test_main PUBLIC
 add_library(vpr_test_fixture STATIC reference_fixture.cc)
 target_link_libraries(vpr_test_fixture PUBLIC vpr_test_main vpr_io)
 
+# The tiny synthetic world and run files on it, shared by the end-to-end tests of several folders.
+add_library(vpr_test_world STATIC tiny_world.cc)
+target_link_libraries(vpr_test_world PUBLIC vpr_test_main vpr_experiment PRIVATE vpr_synth)
+
 # One test binary per concept folder, mirroring src/.
 file(GLOB _test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(_d ${_test_dirs})

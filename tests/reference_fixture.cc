@@ -33,4 +33,19 @@ const ReferenceFixture& ReferenceFixture::Get() {
   return *f;
 }
 
+SklearnPca ReferenceFixture::Pca(int order) const {
+  const std::string g = "pca/o" + std::to_string(order) + "/";
+  SklearnPca p;
+  p.mean = out.ReadFloats(g + "mean_");
+  p.components = out.ReadFloats(g + "components_");
+  p.explained_variance = out.ReadFloats(g + "explained_variance_");
+  p.explained_variance_ratio = out.ReadFloats(g + "explained_variance_ratio_");
+  p.singular_values = out.ReadFloats(g + "singular_values_");
+  p.n_components = static_cast<int64_t>(p.explained_variance.size());
+  p.n_features = static_cast<int64_t>(p.mean.size());
+  p.n_samples = 533;
+  p.whiten = true;
+  return p;
+}
+
 }  // namespace vpr::test

@@ -10,6 +10,7 @@
 
 #include "io/caches.h"
 #include "io/hdf5.h"
+#include "io/sklearn_pca.h"
 
 namespace vpr::test {
 
@@ -26,6 +27,9 @@ class ReferenceFixture {
   std::vector<int64_t> db_image, q_image;               // segment -> image
   h5::File out;                                         // reference_outputs.h5
 
+  // The reference's fitted PCA of order `order` (pca/o<order>/ of reference_outputs.h5): whitening, fitted on
+  // the 533 db segments.
+  SklearnPca Pca(int order) const;
   const std::vector<std::string>& names(const std::string& split) const { return split == "db" ? db_names : q_names; }
   const std::vector<int64_t>& offsets(const std::string& split) const { return split == "db" ? db_offsets : q_offsets; }
   const fs::path& masks(const std::string& split) const { return split == "db" ? db_masks : q_masks; }

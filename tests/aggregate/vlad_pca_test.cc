@@ -128,13 +128,7 @@ TEST_P(FactorisedVladFixture, MatchesTheReferenceProjection) {
   const int order = GetParam();
   const auto& fx = test::ReferenceFixture::Get();
   const std::string g = "pca/o" + std::to_string(order) + "/";
-  PcaModel m;
-  m.mean = fx.out.ReadFloats(g + "mean_");
-  m.components = fx.out.ReadFloats(g + "components_");
-  m.explained_variance = fx.out.ReadFloats(g + "explained_variance_");
-  m.n_components = static_cast<int64_t>(m.explained_variance.size());
-  m.dim = static_cast<int64_t>(m.mean.size());
-  m.whiten = true;
+  const PcaModel m = PcaModel::FromSklearn(fx.Pca(order));
   const Vocabulary vocab = Vocabulary::FromCenters(fx.out.ReadFloats("inputs/c_centers"), 32, fx.dim, "c_centers");
   const GridMapping grid(fx.image_w, fx.image_h, fx.sam_w, fx.sam_h);
   for (const std::string split : {"db", "q"}) {

@@ -8,33 +8,19 @@
 
 #include "experiment/run_file.h"
 #include "experiment/seal.h"
-#include "synth/synth.h"
 #include "test_support.h"
+#include "tiny_world.h"
 #include "util/strings.h"
 
 namespace vpr {
 namespace {
 
-const fs::path& World() {
-  static const fs::path dir = [] {
-    const fs::path d = test::ProcessTempRoot() / "synth-tiny-attack";
-    synth::WriteSynthDataset(synth::SynthOptions::Preset("tiny"), d);
-    return d;
-  }();
-  return dir;
-}
+const fs::path& World() { return test::TinyWorld("synth-tiny-attack"); }
 
 // Two cells with their own descriptors and PCA fits (o1, o3) and two with built vocabularies (two seeds).
 RunFileOptions Sweep(const fs::path& dir, const fs::path& out) {
   if (!fs::exists(dir / "attack.yaml"))
-    WriteFileAtomic(dir / "attack.yaml", R"(
-name: attack
-dataset: dataset.yaml
-pipeline:
-  pca: {components: 16}
-  eval: {recall_at: [1, 5]}
-variants:
-  - label: o1
+    test::WriteTinyRunFile(dir / "attack.yaml", "attack", R"(  - label: o1
     regions: {order: 1}
   - label: o3
     regions: {order: 3}
@@ -49,10 +35,7 @@ variants:
     regions: {order: 0}
     pca: {enabled: false}
 )");
-  RunFileOptions o;
-  o.config = (dir / "attack.yaml").string();
-  o.data_root = World().string();
-  o.out = out.string();
+  RunFileOptions o = test::TinyRunOptions(dir / "attack.yaml", World(), out);
   o.threads = 1;
   o.part_bytes = 4096;  // several parts per split
   return o;

@@ -18,35 +18,20 @@
 
 #include "experiment/locks.h"
 #include "experiment/run_file.h"
-#include "synth/synth.h"
 #include "test_support.h"
+#include "tiny_world.h"
 #include "util/error.h"
 #include "util/strings.h"
 
 namespace vpr {
 namespace {
 
-const fs::path& World() {
-  static const fs::path dir = [] {
-    const fs::path d = test::ProcessTempRoot() / "synth-tiny-crash";
-    synth::WriteSynthDataset(synth::SynthOptions::Preset("tiny"), d);
-    return d;
-  }();
-  return dir;
-}
+const fs::path& World() { return test::TinyWorld("synth-tiny-crash"); }
 
 // Three cells: SegVLAD o1 with a PCA fit, a ranking variant sharing its descriptors and PCA, and the global
 // baseline; `o3: true` adds SegVLAD o3 with a second PCA fit.
 fs::path SweepFile(const fs::path& dir, bool o3 = false) {
-  const fs::path f = dir / "sweep.yaml";
-  WriteFileAtomic(f, std::string(R"(
-name: sweep
-dataset: dataset.yaml
-pipeline:
-  pca: {components: 16}
-  eval: {recall_at: [1, 5]}
-variants:
-  - label: SegVLAD o1
+  return test::WriteTinyRunFile(dir / "sweep.yaml", "sweep", std::string(R"(  - label: SegVLAD o1
     regions: {order: 1}
   - label: SegVLAD o1 maxseg
     regions: {order: 1}
@@ -54,7 +39,6 @@ variants:
   - label: AnyLoc
     regions: {source: global, order: 0}
 )") + (o3 ? "  - label: SegVLAD o3\n    regions: {order: 3}\n" : ""));
-  return f;
 }
 
 struct Exit {
@@ -182,11 +166,7 @@ TEST(DiskFull, AFailedWriteIsNamedEarlierResultsStayAndTheRunResumes) {
   ASSERT_TRUE(Vprbench(config, out, dir / "first.log", {"--only", "SegVLAD o1"}).Ok());
   const std::string first = ReadFile(out / "segvlad_o1.json");
   const RunPlan plan = [&] {
-    RunFileOptions o;
-    o.config = config.string();
-    o.data_root = World().string();
-    o.out = ref.string();
-    return PlanRunFile(o);
+    return PlanRunFile(test::TinyRunOptions(config, World(), ref));
   }();
   const fs::path pca = CellArtefactDirs(plan.dataset, plan.cells[3].config, plan.ctx, plan.run_options.work_dir).pca;
   const auto pkl_bytes = static_cast<rlim_t>(fs::file_size(pca / "pca.pkl"));
@@ -231,11 +211,7 @@ TEST(RunLock, ASecondPlainRunIsRefusedNamingTheHolder) {
       EXPECT_NE(e.log.find(s), std::string::npos) << "lacks '" << s << "':\n" << e.log;
     EXPECT_FALSE(fs::exists(out / "segvlad_o1.json"));
     // In-process too (a second open file description conflicts with the first).
-    RunFileOptions o;
-    o.config = config.string();
-    o.data_root = World().string();
-    o.out = out.string();
-    EXPECT_THROW(RunConfigFile(o), RunLockedError);
+    EXPECT_THROW(RunConfigFile(test::TinyRunOptions(config, World(), out)), RunLockedError);
     // The pieces of a sharded run are refused as well: they take the lock shared.
     const Exit piece = Vprbench(config, out, dir / "piece.log", {"--shard", "1/2"});
     EXPECT_EQ(piece.Code(), kRunLockedExitCode) << piece.log;
@@ -285,10 +261,7 @@ TEST(RunLock, AnExperimentFileTakesItBeforePlanning) {
 TEST(MaxMemory, ARunThatWouldNotFitIsRefusedBeforeItStarts) {
   const fs::path dir = test::TempDir();
   const fs::path config = SweepFile(dir), out = dir / "out";
-  RunFileOptions o;
-  o.config = config.string();
-  o.data_root = World().string();
-  o.out = out.string();
+  RunFileOptions o = test::TinyRunOptions(config, World(), out);
   o.threads = 1;
   o.max_memory = 64 << 10;
   EXPECT_THROW_WITH(RunConfigFile(o), "cell 'SegVLAD o1' of '", "would need about", "more than --max-memory 64.00 KiB",

@@ -43,20 +43,8 @@ Dataset FixtureDataset() {
 
 // The reference's fitted PCA parameters of order o, written as a scikit-learn pickle.
 fs::path ReferencePcaPickle(int order, const fs::path& dir) {
-  const auto& fx = test::ReferenceFixture::Get();
-  const std::string g = "pca/o" + std::to_string(order) + "/";
-  SklearnPca p;
-  p.mean = fx.out.ReadFloats(g + "mean_");
-  p.components = fx.out.ReadFloats(g + "components_");
-  p.explained_variance = fx.out.ReadFloats(g + "explained_variance_");
-  p.explained_variance_ratio = fx.out.ReadFloats(g + "explained_variance_ratio_");
-  p.singular_values = fx.out.ReadFloats(g + "singular_values_");
-  p.n_components = static_cast<int64_t>(p.explained_variance.size());
-  p.n_features = static_cast<int64_t>(p.mean.size());
-  p.n_samples = 533;
-  p.whiten = true;
   const fs::path path = dir / ("synthdev_r_fitted_pca_model_order" + std::to_string(order) + ".pkl");
-  SaveSklearnPca(path, p);
+  SaveSklearnPca(path, test::ReferenceFixture::Get().Pca(order));
   return path;
 }
 

@@ -6,20 +6,13 @@
 #include <unistd.h>
 
 #include "experiment/config.h"
-#include "synth/synth.h"
 #include "test_support.h"
+#include "tiny_world.h"
 
 namespace vpr {
 namespace {
 
-const fs::path& SynthTiny() {
-  static const fs::path dir = [] {
-    const fs::path d = test::ProcessTempRoot() / "synth-tiny";
-    synth::WriteSynthDataset(synth::SynthOptions::Preset("tiny"), d);
-    return d;
-  }();
-  return dir;
-}
+const fs::path& SynthTiny() { return test::TinyWorld("synth-tiny"); }
 
 TEST(MergeYaml, DeepMergesMapsAndReplacesScalars) {
   const YAML::Node m = MergeYaml(YAML::Load("{regions: {order: 3, source: sam}, pca: {components: 32}}"),
@@ -35,23 +28,13 @@ TEST(MergeYaml, DeepMergesMapsAndReplacesScalars) {
 
 TEST(RunConfigFile, VariantsResultsAndResume) {
   const fs::path dir = test::TempDir();
-  WriteFileAtomic(dir / "exp.yaml", R"(
-name: t
-dataset: dataset.yaml
-pipeline:
-  pca: {components: 16}
-  eval: {recall_at: [1, 5]}
-variants:
-  - label: SegVLAD o1
+  const fs::path config = test::WriteTinyRunFile(dir / "exp.yaml", "t", R"(  - label: SegVLAD o1
     regions: {order: 1}
   - label: AnyLoc
     regions: {source: global, order: 0}
     pca: {enabled: false}
 )");
-  RunFileOptions o;
-  o.config = (dir / "exp.yaml").string();
-  o.data_root = SynthTiny().string();
-  o.out = (dir / "results").string();
+  RunFileOptions o = test::TinyRunOptions(config, SynthTiny(), dir / "results");
   const RunFileSummary first = RunConfigFile(o);
   ASSERT_EQ(first.cells.size(), 2u);
   EXPECT_EQ(first.cells[0].label, "SegVLAD o1");
@@ -88,10 +71,7 @@ TEST(RunConfigFile, ResultsAreReusedOnlyForTheSameData) {
   desc.replace(desc.find(root_line), root_line.size(), "root: \"" + SynthTiny().string() + "\"");
   desc.replace(desc.find(radius), radius.size(), "radius: 10");
   WriteFileAtomic(dir / "radius10.yaml", desc);
-  RunFileOptions o;
-  o.config = (dir / "exp.yaml").string();
-  o.data_root = SynthTiny().string();
-  o.out = (dir / "results").string();
+  RunFileOptions o = test::TinyRunOptions(dir / "exp.yaml", SynthTiny(), dir / "results");
   write("dataset.yaml");
   const RunFileSummary a = RunConfigFile(o);
   write((dir / "radius10.yaml").string());

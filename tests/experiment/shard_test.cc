@@ -8,41 +8,24 @@
 #include <unistd.h>
 
 #include "experiment/locks.h"
-#include "synth/synth.h"
 #include "test_support.h"
+#include "tiny_world.h"
 
 namespace vpr {
 namespace {
 
-const fs::path& SynthTiny() {
-  static const fs::path dir = [] {
-    const fs::path d = test::ProcessTempRoot() / "synth-tiny-shard";
-    synth::WriteSynthDataset(synth::SynthOptions::Preset("tiny"), d);
-    return d;
-  }();
-  return dir;
-}
+const fs::path& SynthTiny() { return test::TinyWorld("synth-tiny-shard"); }
 
 // Three cells: two with a fitted PCA (two PCA keys) and the global baseline (no masks, no PCA).
 RunFileOptions Experiment(const fs::path& dir, const std::string& out) {
-  WriteFileAtomic(dir / "exp.yaml", R"(
-name: shard
-dataset: dataset.yaml
-pipeline:
-  pca: {components: 16}
-  eval: {recall_at: [1, 5]}
-variants:
-  - label: SegVLAD o1
+  const fs::path config = test::WriteTinyRunFile(dir / "exp.yaml", "shard", R"(  - label: SegVLAD o1
     regions: {order: 1}
   - label: SegVLAD o3
     regions: {order: 3}
   - label: AnyLoc
     regions: {source: global, order: 0}
 )");
-  RunFileOptions o;
-  o.config = (dir / "exp.yaml").string();
-  o.data_root = SynthTiny().string();
-  o.out = (dir / out).string();
+  RunFileOptions o = test::TinyRunOptions(config, SynthTiny(), dir / out);
   o.threads = 1;
   return o;
 }

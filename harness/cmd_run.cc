@@ -79,30 +79,18 @@ Command RunCommand() {
             auto max_memory = std::make_shared<std::string>();
             sub.footer("\n" + ConfigKeysHelp());  // the struct's defaults, from the field table
             sub.add_option("config", o->config, "Run configuration or experiment YAML (docs/config.md, docs/experiments.md)")->required();
-            sub.add_option("--data-root", o->data_root, "Data root (default: $VPRBENCH_DATA, else the config's folder)");
-            sub.add_option("--vocab-root", o->vocab_root, "Vocabulary root (default: $VPRBENCH_VOCAB_ROOT or <data root>/cache/vocabulary/dinov2_vitg14/l31_value_c32)");
-            sub.add_option("--datasets-dir", o->datasets_dir, "Folder of dataset descriptors (default: the project's datasets/)");
-            sub.add_option("--out", o->out, "Folder for the JSON results (default: the config's 'output', else results/<name>)");
-            sub.add_option("--work-dir", o->work_dir, "Artefact folder for resuming (default: <out>/work)");
-            sub.add_option("--threads", o->threads, "Worker threads (default: $VPRBENCH_THREADS or all cores)");
-            sub.add_option("--set", o->overrides, "Override a pipeline key, e.g. --set regions.order=2 (repeatable)");
-            sub.add_option("--only", o->only, "Run only the variants (cells) with these labels");
-            sub.add_flag("--force", o->force, "Recompute cells whose result already exists");
+            AddRunFileFlags(sub, *o, *max_memory);
             sub.add_flag("--stand-in", e->stand_in, "Experiments: run on seeded synthetic stand-in worlds");
             sub.add_option("--stand-in-dir", e->stand_in_dir, "Experiments: where stand-in worlds are kept");
             sub.add_option("--jobs", e->jobs, "Experiments: cell groups run side by side (the thread budget is shared)");
             sub.add_flag("--no-report", *no_report, "Experiments: do not write the report");
-            sub.add_option("--max-memory", *max_memory,
-                           "Refuse to start a cell whose estimated peak memory exceeds this, e.g. 8G, 512M "
-                           "(K/M/G/T = KiB/MiB/GiB/TiB; default: no limit); the message lists the estimate's parts");
-            sub.add_option("--part-bytes", o->part_bytes, "Run files: size of the descriptor artefact parts (default 256 MiB)");
             auto shard = std::make_shared<std::string>();
             sub.add_option("--shard", *shard,
                            "Do only piece I of N (1 <= I <= N) of the work, e.g. --shard 2/4; pieces share the work "
                            "directory and may run at the same time; a plain run afterwards merges (docs/slurm.md)");
             return [o, e, no_report, shard, max_memory]() -> int {
               try {
-                if (!max_memory->empty()) o->max_memory = ParseMemorySize(*max_memory, "--max-memory");
+                ParseRunFileFlags(*o, *max_memory);
                 return Run(*o, *e, *no_report, *shard);
               } catch (const RunLockedError& err) {
                 std::fprintf(stderr, "error: %s\n", err.what());

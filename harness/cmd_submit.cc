@@ -1,9 +1,10 @@
 // `vprbench submit CONFIG.yaml --slurm [--array-size N] [--partition P] [--time T] [--cpus C] [--mem M]
-//  [--dry-run]`: the run file as a Slurm job array of `run --shard I/N` pieces and a dependent merge job
+//  [--dry-run] [run flags]`: the run file as a Slurm job array of `run --shard I/N` pieces and a dependent merge job
 // (docs/slurm.md).
 #include <cstdio>
 
 #include "commands.h"
+#include "experiment_flags.h"
 #include "slurm/submit.h"
 #include "util/error.h"
 #include "util/log.h"
@@ -17,6 +18,7 @@ Command SubmitCommand() {
             auto s = std::make_shared<slurm::SlurmOptions>();
             auto use_slurm = std::make_shared<bool>(false);
             auto dry_run = std::make_shared<bool>(false);
+            auto max_memory = std::make_shared<std::string>();
             sub.add_option("config", o->config, "Run configuration YAML (see docs/config.md)")->required();
             sub.add_flag("--slurm", *use_slurm, "Submit to Slurm with sbatch (the only scheduler so far)");
             sub.add_option("--array-size", s->array_size, "Pieces (array tasks); default: one per cell still to compute");
@@ -28,18 +30,16 @@ Command SubmitCommand() {
             sub.add_option("--sbatch-arg", s->sbatch_args, "Another sbatch flag for both scripts, e.g. --sbatch-arg=--account=lab (repeatable)");
             sub.add_option("--program", s->program, "The vprbench executable the jobs run (default: this one; it must be visible on the nodes)");
             sub.add_flag("--dry-run", *dry_run, "Print the scripts and the sbatch commands; write and submit nothing");
-            sub.add_option("--data-root", o->data_root, "As for run");
-            sub.add_option("--vocab-root", o->vocab_root, "As for run");
-            sub.add_option("--datasets-dir", o->datasets_dir, "As for run");
-            sub.add_option("--out", o->out, "As for run; the scripts, logs and status go to <out>/slurm/");
-            sub.add_option("--work-dir", o->work_dir, "As for run (must be on a file system that every node sees)");
-            sub.add_option("--threads", o->threads, "Threads per piece (default: the CPUs Slurm gives each task)");
-            sub.add_option("--set", o->overrides, "As for run (repeatable)");
-            sub.add_option("--only", o->only, "As for run");
+            AddRunFileFlags(sub, *o, *max_memory);  // the run's flags, handed on to every piece and the merge
+            sub.get_option("--out")->description("As for run; the scripts, logs and status go to <out>/slurm/");
+            sub.get_option("--work-dir")->description("As for run (must be on a file system that every node sees)");
+            sub.get_option("--threads")->description("Threads per piece (default: the CPUs Slurm gives each task)");
+            sub.get_option("--force")->description("Refused: pieces share the results (remove them and work/ instead)");
             sub.add_flag("--stand-in", s->stand_in, "Experiments: run on the stand-in worlds (as for run)");
             sub.add_option("--stand-in-dir", s->stand_in_dir, "Experiments: where the stand-in worlds are kept (as for run)");
-            return [o, s, use_slurm, dry_run] {
+            return [o, s, use_slurm, dry_run, max_memory] {
               if (!*use_slurm) ThrowConfig("submit: say which scheduler: --slurm (the only one so far)");
+              ParseRunFileFlags(*o, *max_memory);
               const slurm::Submission sub = slurm::Prepare(*o, *s);
               if (sub.pieces == 0)
                 LogInfo("submit: all {} cells of '{}' have current results: only the merge job is needed", sub.cells,

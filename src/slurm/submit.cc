@@ -52,6 +52,8 @@ std::vector<std::string> RunWords(const RunFileOptions& r, const fs::path& out_d
     w.push_back("--only");
     w.push_back(s);
   }
+  if (r.max_memory > 0) w.insert(w.end(), {"--max-memory", std::to_string(r.max_memory)});  // bytes
+  if (r.part_bytes > 0) w.insert(w.end(), {"--part-bytes", std::to_string(r.part_bytes)});
   return w;
 }
 

@@ -1,5 +1,6 @@
 // Against a real Slurm: local_slurm.sh starts munged, slurmctld and slurmd on loopback for each test, and stops
 // them afterwards. When the daemons cannot start the test fails with their logs; it never skips.
+// SubmitDryRun needs no Slurm: it reads the scripts `submit --dry-run` prints.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -86,6 +87,32 @@ TEST_F(SlurmCluster, ArrayJobOfFourTasks) {
   }
 }
 
+
+// The run flags submit takes reach every piece and the merge (the scripts `--dry-run` prints), and nothing is
+// written.
+TEST(SubmitDryRun, RunFlagsArePassedOnToEveryJob) {
+  const fs::path dir = test::TempDir(), data = dir / "data", out = dir / "out";
+  const std::string bin = VPRBENCH_BIN, demo = std::string(VPRBENCH_SOURCE_DIR) + "/experiments/demo.yaml";
+  const Shell synth = Sh(bin + " -q synth --preset tiny --out " + Q(data.string()));
+  ASSERT_EQ(synth.rc, 0) << synth.output;
+  const std::string submit = bin + " submit " + Q(demo) + " --slurm --dry-run --array-size 2 --data-root " +
+                             Q(data.string()) + " --out " + Q(out.string());
+  const Shell s = Sh(submit + " --max-memory 8G --part-bytes 4096 --set ranking.segments_per_query=20");
+  ASSERT_EQ(s.rc, 0) << s.output;
+  for (const char* words : {"--max-memory 8589934592", "--part-bytes 4096", "--set ranking.segments_per_query=20"}) {
+    size_t jobs = 0;  // the shard script and the merge script
+    for (size_t p = s.output.find(words); p != std::string::npos; p = s.output.find(words, p + 1)) ++jobs;
+    EXPECT_EQ(jobs, 2u) << words << " in:\n" << s.output;
+  }
+  EXPECT_FALSE(fs::exists(out / "slurm")) << "--dry-run wrote " << out / "slurm";
+  // Without the flags the scripts do not mention them; a bad size is refused before anything is planned.
+  const Shell plain = Sh(submit);
+  ASSERT_EQ(plain.rc, 0) << plain.output;
+  EXPECT_EQ(plain.output.find("--max-memory"), std::string::npos) << plain.output;
+  const Shell bad = Sh(submit + " --max-memory 8X");
+  EXPECT_EQ(bad.rc, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--max-memory '8X': expected a size such as 8G"), std::string::npos) << bad.output;
+}
 
 // Waits until Slurm no longer lists job `id` (finished, failed or cancelled), at most `seconds`.
 bool WaitForJob(const std::string& env, const std::string& id, int seconds) {

@@ -240,6 +240,41 @@ void ReportAccuracy(const Synthetic& syn, const vpr::PcaModel& m) {
               1 - *std::min_element(cosv.begin(), cosv.end()));
 }
 
+// sgemm rate of the fit's kernel shape: `threads` workers, each one single-threaded 1024 x 1024 x 8192 sgemm
+// (FitPca's DetGemm blocks), repeated for about `seconds`.
+double MeasureSgemmGflops(int threads, double seconds) {
+  const int m = 1024, nn = 1024, kk = 8192;
+  std::vector<std::vector<float>> a(threads), b(threads), c(threads);
+  for (int t = 0; t < threads; ++t) {
+    a[t].assign(static_cast<size_t>(m) * kk, 0.5f);
+    b[t].assign(static_cast<size_t>(kk) * nn, 0.25f);
+    c[t].assign(static_cast<size_t>(m) * nn, 0.0f);
+  }
+  openblas_set_num_threads(1);
+  const auto t0 = Clock::now();
+  int reps = 0;
+  while (reps < 2 || Seconds(t0) < seconds) {
+    vpr::ParallelFor(static_cast<size_t>(threads), threads, [&](size_t t, int) {
+      cblas_sgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, m, nn, kk, 1.0f, a[t].data(), m, b[t].data(), kk, 0.0f,
+                  c[t].data(), m);
+    });
+    ++reps;
+  }
+  return 2.0 * m * nn * kk * threads * reps / Seconds(t0) / 1e9;
+}
+
+// Floating-point work of a fit stage's products with X (2 n d flops per column), 0 for other stages.
+double StageGflop(const std::string& stage, const vpr::PcaFitReport& rep, int64_t n, int64_t d, int64_t k) {
+  const double col = 2.0 * static_cast<double>(n) * static_cast<double>(d) / 1e9;
+  const double b = static_cast<double>(k + rep.oversamples);
+  if (stage.rfind("power iteration", 0) == 0 || stage.rfind("krylov block ", 0) == 0) {
+    if (stage == "krylov block 0" || stage == "range pass 0") return col * b;
+    return 2 * col * b;
+  }
+  if (stage == "range pass 0" || stage.rfind("projection", 0) == 0) return col * b;
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -248,7 +283,9 @@ int main(int argc, char** argv) {
   double decay = 0.5;
   int power_iterations = vpr::PcaFitOptions{}.power_iterations, threads = 0;
   uint64_t seed = 1;
-  std::string solver = "randomized";
+  std::string solver = "block-krylov";
+  int krylov_depth = vpr::PcaFitOptions{}.krylov_depth;
+  double sgemm_seconds = 5;
   app.add_option("--n", n, "samples");
   app.add_option("--d", d, "dimensions");
   app.add_option("--k", k, "components");
@@ -256,10 +293,14 @@ int main(int argc, char** argv) {
   app.add_option("--decay", decay, "singular values s_j ~ (j+1)^-decay (0.5: eigenvalues ~ 1/j)");
   app.add_option("--power-iterations", power_iterations, "subspace iterations q");
   app.add_option("--oversamples", oversamples, "oversamples p (-1: solver default)");
+  app.add_option("--krylov-depth", krylov_depth, "block Krylov depth q (block-krylov)");
+  app.add_option("--sgemm-seconds", sgemm_seconds, "seconds of the sgemm rate measurement before the fit (0: skip)");
   app.add_option("--threads", threads, "threads (0: default)");
   app.add_option("--seed", seed, "seed of the data (the solver uses PcaFitOptions' default seed)");
-  app.add_option("--solver", solver, "randomized | exact | both (both: fit each on the same data and compare)")
-      ->check(CLI::IsMember({"randomized", "exact", "both"}));
+  app.add_option("--solver", solver,
+                 "block-krylov | randomized | exact | both (exact, then block-krylov on the same data, compared) | "
+                 "all (exact, randomized, block-krylov)")
+      ->check(CLI::IsMember({"block-krylov", "randomized", "exact", "both", "all"}));
   app.add_option("--transform-rows", rows, "fresh rows for the float32-vs-float64 transform comparison");
   CLI11_PARSE(app, argc, argv);
   if (rank < 0) rank = std::min<int64_t>({4 * k, n - 1, d});
@@ -278,14 +319,20 @@ int main(int argc, char** argv) {
 
   std::vector<std::string> solvers;
   if (solver == "both")
-    solvers = {"exact", "randomized"};
+    solvers = {"exact", "block-krylov"};
+  else if (solver == "all")
+    solvers = {"exact", "randomized", "block-krylov"};
   else
     solvers = {solver};
+  const double sgemm = sgemm_seconds > 0 ? MeasureSgemmGflops(threads, sgemm_seconds) : 0;
+  std::printf("  sgemm rate (%d x single-threaded 1024 x 1024 x 8192): %.1f GFLOP/s\n", threads, sgemm);
   std::vector<vpr::PcaModel> models;
   for (size_t si = 0; si < solvers.size(); ++si) {
     t0 = Clock::now();
+    if (syn.v.empty()) MakeV(syn, vpr::DeriveSeed(seed, 1), threads);
     std::unique_ptr<float[]> x = Generate(syn, seed, threads);
-    if (si + 1 == solvers.size()) syn.us = {};
+    if (si + 1 == solvers.size()) std::vector<float>().swap(syn.us);  // (= {} keeps the capacity)
+    std::vector<float>().swap(syn.v);  // d x rank: not held during the fit (rebuilt for the accuracy figures)
     std::printf("[%s] generated X in %.1f s; RSS %.2f GiB, peak so far %.2f GiB\n", solvers[si].c_str(), Seconds(t0),
                 StatusGiB("VmRSS:"), StatusGiB("VmHWM:"));
     std::fflush(stdout);
@@ -295,6 +342,7 @@ int main(int argc, char** argv) {
     o.solver = vpr::ParseEnum<vpr::PcaSolver>(solvers[si], "--solver");
     o.power_iterations = power_iterations;
     o.oversamples = oversamples;
+    o.krylov_depth = krylov_depth;
     o.threads = threads;
     vpr::PcaFitReport rep;
     t0 = Clock::now();
@@ -306,7 +354,22 @@ int main(int argc, char** argv) {
                 solvers[si].c_str(), rep.solver.c_str(), static_cast<long long>(rep.oversamples),
                 rep.power_iterations, fit_s, fit_cpu, StatusGiB("VmHWM:"),
                 reset ? "" : " (peak reset unsupported: whole run)");
-    for (const auto& [stage, sec] : rep.stage_seconds) std::printf("    %-28s %8.2f s\n", stage.c_str(), sec);
+    double products_gflop = 0, products_s = 0;
+    for (const auto& [stage, sec] : rep.stage_seconds) {
+      const double gf = StageGflop(stage, rep, n, d, k);
+      products_gflop += gf;
+      if (gf > 0) products_s += sec;
+      if (gf > 0 && sgemm > 0)
+        std::printf("    %-28s %8.2f s  %7.1f GFLOP/s in products with X (%.2f of sgemm)\n", stage.c_str(), sec,
+                    gf / sec, gf / sec / sgemm);
+      else
+        std::printf("    %-28s %8.2f s\n", stage.c_str(), sec);
+    }
+    if (sgemm > 0)
+      std::printf("    products with X: %.0f GFLOP in %.1f s; bound at the measured sgemm rate %.1f s; whole fit %.2f x "
+                  "that bound\n",
+                  products_gflop, products_s, products_gflop / sgemm, fit_s / (products_gflop / sgemm));
+    MakeV(syn, vpr::DeriveSeed(seed, 1), threads);
     ReportAccuracy(syn, models.back());
     std::fflush(stdout);
   }

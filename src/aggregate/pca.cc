@@ -1,4 +1,5 @@
 #include "aggregate/pca.h"
+#include "aggregate/pca_internal.h"
 #include "util/blas.h"
 
 #include <cblas.h>
@@ -14,30 +15,8 @@
 #include "util/progress.h"
 #include "util/thread_pool.h"
 
-// LAPACK (bundled in OpenBLAS; Debian ships no lapacke.h for it). Fortran calling convention: column-major
-// arrays, arguments by pointer, hidden string lengths at the end.
-extern "C" {
-void dsyevr_(const char* jobz, const char* range, const char* uplo, const int* n, double* a, const int* lda,
-             const double* vl, const double* vu, const int* il, const int* iu, const double* abstol, int* m,
-             double* w, double* z, const int* ldz, int* isuppz, double* work, const int* lwork, int* iwork,
-             const int* liwork, int* info, size_t, size_t, size_t);
-void dgeqrf_(const int* m, const int* n, double* a, const int* lda, double* tau, double* work, const int* lwork,
-             int* info);
-void dorgqr_(const int* m, const int* n, const int* k, double* a, const int* lda, const double* tau, double* work,
-             const int* lwork, int* info);
-void dpotrf_(const char* uplo, const int* n, double* a, const int* lda, int* info, size_t);
-void dgesdd_(const char* jobz, const int* m, const int* n, double* a, const int* lda, double* s, double* u,
-             const int* ldu, double* vt, const int* ldvt, double* work, const int* lwork, int* iwork, int* info,
-             size_t);
-}
-
 namespace vpr {
-namespace {
-
-int ToInt(int64_t v, const char* what) {
-  if (v > std::numeric_limits<int>::max()) Throw("PCA: {} = {} exceeds the 32-bit BLAS/LAPACK index range", what, v);
-  return static_cast<int>(v);
-}
+namespace pca_internal {
 
 void CheckFinite(const std::vector<float>& v, const char* field, int64_t cols) {
   for (size_t i = 0; i < v.size(); ++i) {
@@ -54,60 +33,6 @@ void CheckSize(const std::vector<float>& v, const char* field, int64_t expected,
   if (may_be_empty && v.empty()) return;
   if (static_cast<int64_t>(v.size()) != expected)
     Throw("PCA model: {} has {} values, expected {} = {}", field, v.size(), expected_text, expected);
-}
-
-class StageTimer {
- public:
-  StageTimer(PcaFitReport* report, Progress* progress)
-      : report_(report), progress_(progress), start_(std::chrono::steady_clock::now()) {}
-  void Done(const std::string& stage) {
-    if (progress_) progress_->Tick();
-    const auto now = std::chrono::steady_clock::now();
-    const double s = std::chrono::duration<double>(now - start_).count();
-    start_ = now;
-    LogDebug("PCA fit: {} took {:.2f} s", stage, s);
-    if (report_) report_->stage_seconds.emplace_back(stage, s);
-  }
-
- private:
-  PcaFitReport* report_;
-  Progress* progress_;
-  std::chrono::steady_clock::time_point start_;
-};
-
-// Fixed-size chunks of [0, n): the partition (and so every floating-point reduction built on it) does not
-// depend on the number of threads.
-template <typename Fn>
-void ForChunks(int64_t n, int64_t chunk, int threads, Fn&& fn) {
-  const int64_t chunks = (n + chunk - 1) / chunk;
-  ParallelFor(static_cast<size_t>(chunks), threads, [&](size_t c, int) {
-    const int64_t b = static_cast<int64_t>(c) * chunk;
-    fn(static_cast<int64_t>(c), b, std::min(n, b + chunk));
-  });
-}
-
-inline void Gemm(CBLAS_TRANSPOSE ta, CBLAS_TRANSPOSE tb, int64_t m, int64_t n, int64_t k, float alpha, const float* a,
-                 int64_t lda, const float* b, int64_t ldb, float beta, float* c, int64_t ldc) {
-  cblas_sgemm(CblasColMajor, ta, tb, ToInt(m, "GEMM m"), ToInt(n, "GEMM n"), ToInt(k, "GEMM k"), alpha, a,
-              ToInt(lda, "GEMM lda"), b, ToInt(ldb, "GEMM ldb"), beta, c, ToInt(ldc, "GEMM ldc"));
-}
-inline void Gemm(CBLAS_TRANSPOSE ta, CBLAS_TRANSPOSE tb, int64_t m, int64_t n, int64_t k, double alpha,
-                 const double* a, int64_t lda, const double* b, int64_t ldb, double beta, double* c, int64_t ldc) {
-  cblas_dgemm(CblasColMajor, ta, tb, ToInt(m, "GEMM m"), ToInt(n, "GEMM n"), ToInt(k, "GEMM k"), alpha, a,
-              ToInt(lda, "GEMM lda"), b, ToInt(ldb, "GEMM ldb"), beta, c, ToInt(ldc, "GEMM ldc"));
-}
-
-// Column-major C (m x n) = alpha op(A) op(B) + beta C with the rows of C cut into fixed blocks, each computed
-// by one single-threaded BLAS call on one of our workers. OpenBLAS' own threading changes its blocking with
-// the thread count (measured: sgemm results differ in the last bits between 1 and 2 threads), this does not.
-// Callers hold a ScopedBlasThreads(1) guard.
-template <typename T>
-void DetGemm(CBLAS_TRANSPOSE ta, CBLAS_TRANSPOSE tb, int64_t m, int64_t n, int64_t k, T alpha, const T* a,
-             int64_t lda, const T* b, int64_t ldb, T beta, T* c, int64_t ldc, int threads, int64_t block = 1024) {
-  ForChunks(m, block, threads, [&](int64_t, int64_t i0, int64_t i1) {
-    const T* ap = ta == CblasNoTrans ? a + i0 : a + i0 * lda;
-    Gemm(ta, tb, i1 - i0, n, k, alpha, ap, lda, b, ldb, beta, c + i0, ldc);
-  });
 }
 
 // Upper triangle (plus parts of the diagonal blocks' lower halves) of C += A^T A (trans: A is k x n) or
@@ -226,33 +151,6 @@ void TopEigen(std::vector<double>& a, int64_t m64, int64_t k64, std::vector<doub
     std::copy_n(za.data() + static_cast<int64_t>(src) * m64, m64, z.data() + static_cast<int64_t>(c) * m64);
   }
 }
-
-// svd_flip (u-based) state: for every component, the entry of largest |u| seen so far (first on ties).
-struct FlipTracker {
-  explicit FlipTracker(int64_t k) : best(static_cast<size_t>(k), -1.0), sign(static_cast<size_t>(k), 1) {}
-  // u: rows x k column-major block of U (any positive scaling of the columns), rows in sample order.
-  void Update(const double* u, int64_t rows, int64_t ld) {
-    for (size_t c = 0; c < best.size(); ++c) {
-      const double* col = u + static_cast<int64_t>(c) * ld;
-      for (int64_t i = 0; i < rows; ++i) {
-        if (std::abs(col[i]) > best[c]) {
-          best[c] = std::abs(col[i]);
-          sign[c] = col[i] < 0 ? -1 : 1;
-        }
-      }
-    }
-  }
-  std::vector<double> best;
-  std::vector<int> sign;
-};
-
-// What every solver returns: descending singular values, right singular vectors (k x d row-major, i.e.
-// d x k column-major), and the svd_flip signs computed from the left singular vectors.
-struct Svd {
-  std::vector<double> s;
-  std::vector<double> vt;
-  std::vector<int> sign;
-};
 
 void CheckRank(const std::vector<double>& s, int64_t n, int64_t d) {
   // Below 1e-6 of the largest singular value a float32 input is numerically rank deficient; whitening would
@@ -432,7 +330,9 @@ Svd Randomized(const float* x, int64_t n, int64_t d, int64_t k, int64_t l, int q
   return r;
 }
 
-}  // namespace
+}  // namespace pca_internal
+
+using namespace pca_internal;
 
 // ---------------------------------------------------------------------------------------------------------
 // PcaModel
@@ -470,7 +370,7 @@ SklearnPca PcaModel::ToSklearn() const {
   p.noise_variance = noise_variance;
   if (solver.rfind("sklearn-", 0) == 0)
     p.svd_solver = solver.substr(8);
-  else if (solver == "randomized")
+  else if (solver == "randomized" || solver == "block-krylov")
     p.svd_solver = "randomized";
   else
     p.svd_solver = "full";  // an exact decomposition
@@ -601,6 +501,7 @@ void PcaFitOptions::Check() const {
     ThrowConfig("pca.power_iterations = {}: expected 0..100", power_iterations);
   if (oversamples < -1) ThrowConfig("pca.oversamples = {}: expected >= 0, or -1 for auto", oversamples);
   if (threads < 0) ThrowConfig("pca.threads = {}: expected >= 0 (0 = default)", threads);
+  if (krylov_depth < 1 || krylov_depth > 50) ThrowConfig("pca.krylov_depth = {}: expected 1..50", krylov_depth);
   if (exact_max_dim < 0 || exact_max_dim > kExactHardLimit)
     ThrowConfig("pca.exact_max_dim = {}: expected 0..{}", exact_max_dim, kExactHardLimit);
 }
@@ -619,8 +520,9 @@ PcaModel FitPca(float* X, int64_t n, int64_t d, const PcaFitOptions& o, PcaFitRe
   const int64_t exact_dim = gram ? n : d;
   if (exact && exact_dim > kExactHardLimit)
     ThrowConfig("pca.solver = '{}' needs a float64 {} x {} {} matrix (n_samples = {}, n_features = {}); the limit is "
-                "{}: use 'randomized'",
+                "{}: use 'block-krylov' or 'randomized'",
                 EnumName(o.solver), exact_dim, exact_dim, gram ? "Gram" : "covariance", n, d, kExactHardLimit);
+  const bool randomized = o.solver != PcaSolver::kBlockKrylov;  // auto at scale: still randomized
   const int threads = ResolveThreads(o.threads);
   // BLAS and LAPACK run single-threaded; parallelism comes from our fixed partitions (DetGemm, ForChunks), so
   // the model is bitwise the same at any thread count.
@@ -628,9 +530,10 @@ PcaModel FitPca(float* X, int64_t n, int64_t d, const PcaFitOptions& o, PcaFitRe
   PcaFitReport local;
   PcaFitReport& rep = report ? *report : local;
   rep = PcaFitReport{};
-  // Stages: centring, then 3 (exact) or power_iterations + 5 (randomized), then the model.
+  // Stages: centring, then 3 (exact), power_iterations + 5 (randomized) or krylov_depth + 6 (block Krylov),
+  // then the model.
   Progress progress(fmt::format("PCA fit {} x {} -> {} (stages)", n, d, k),
-                    static_cast<size_t>(exact ? 5 : o.power_iterations + 7));
+                    static_cast<size_t>(exact ? 5 : randomized ? o.power_iterations + 7 : o.krylov_depth + 8));
   StageTimer timer(&rep, &progress);
 
   // Column means in double (sklearn's mean_ is their float32 rounding); also rejects non-finite input.
@@ -673,13 +576,23 @@ PcaModel FitPca(float* X, int64_t n, int64_t d, const PcaFitOptions& o, PcaFitRe
   if (exact) {
     rep.solver = gram ? "exact-gram" : "exact-covariance";
     svd = gram ? ExactGram(X, n, d, k, threads, timer) : ExactCovariance(X, n, d, k, threads, timer);
-  } else {
+  } else if (randomized) {
     int64_t p = o.oversamples >= 0 ? o.oversamples : std::max<int64_t>(10, k);
     p = std::min(p, mn - k);
     rep.solver = "randomized";
     rep.oversamples = p;
     rep.power_iterations = o.power_iterations;
     svd = Randomized(X, n, d, k, k + p, o.power_iterations, o.seed, threads, timer);
+  } else {
+    // Block b = k + p, depth q, clamped so that the (q + 1) b dimensional basis fits in min(n, d): the
+    // oversampling is cut first (depth matters more for accuracy), then the depth.
+    int64_t p = std::min(o.oversamples >= 0 ? o.oversamples : int64_t{10}, mn - k);
+    if ((o.krylov_depth + 1) * (k + p) > mn) p = std::max<int64_t>(0, mn / (o.krylov_depth + 1) - k);
+    const int q = static_cast<int>(std::min<int64_t>(o.krylov_depth, mn / (k + p) - 1));
+    rep.solver = "block-krylov";
+    rep.oversamples = p;
+    rep.power_iterations = q;
+    svd = BlockKrylov(X, n, d, k, k + p, q, o.seed, threads, timer);
   }
 
   PcaModel m;

@@ -43,7 +43,7 @@ struct PcaModel {
   std::vector<float> explained_variance_ratio;  // [n_components] (may be empty for imported models)
   std::vector<float> singular_values;           // [n_components] (may be empty for imported models)
   double noise_variance = 0.0;
-  // How the model was obtained, recorded in results: "exact-gram", "exact-covariance", "randomized"
+  // How the model was obtained, recorded in results: "exact-gram", "exact-covariance", "randomized", "block-krylov"
   // (FitPca) or "sklearn-<svd_solver>" (FromSklearn); seed of the randomized solver (0 otherwise).
   std::string solver;
   uint64_t seed = 0;
@@ -66,14 +66,15 @@ struct EnumNames<PcaPrecision> {
 };
 
 // PcaFitOptions::solver (see there).
-enum class PcaSolver { kAuto, kExact, kExactGram, kExactCovariance, kRandomized };
+enum class PcaSolver { kAuto, kExact, kExactGram, kExactCovariance, kRandomized, kBlockKrylov };
 template <>
 struct EnumNames<PcaSolver> {
   static constexpr std::pair<PcaSolver, std::string_view> kNames[] = {{PcaSolver::kAuto, "auto"},
                                                                       {PcaSolver::kExact, "exact"},
                                                                       {PcaSolver::kExactGram, "exact-gram"},
                                                                       {PcaSolver::kExactCovariance, "exact-covariance"},
-                                                                      {PcaSolver::kRandomized, "randomized"}};
+                                                                      {PcaSolver::kRandomized, "randomized"},
+                                                                      {PcaSolver::kBlockKrylov, "block-krylov"}};
 };
 
 // The transform of SPEC 1.4 followed (optionally) by the row L2 normalisation of the reference's
@@ -112,13 +113,20 @@ void PcaTransform(const PcaModel& m, const float* x, int64_t n, float* out, PcaP
 struct PcaFitOptions {
   int64_t n_components = 1024;
   bool whiten = true;
-  // auto: exact when min(n, d) <= exact_max_dim, else randomized.
+  // auto: exact when min(n, d) <= exact_max_dim, else randomized (block-krylov is opt-in: see there).
   // exact: eigendecomposition (LAPACK dsyevr, float64) of the Gram matrix Xc Xc^T (n <= d) or of the
   //   covariance Xc^T Xc (d < n), whichever is smaller; refused above kExactHardLimit. exact-gram and
   //   exact-covariance force one of the two.
   // randomized: subspace iteration (Halko, Martinsson & Tropp 2011, Alg. 4.4) with a seeded Gaussian test
   //   matrix of n_components + oversamples columns, `power_iterations` passes of X^T then X, each followed by
   //   a float64 Householder QR; products in float32 sgemm on the caller's buffer.
+  // block-krylov: randomized block Krylov (Musco & Musco 2015) with blocks of b = n_components + oversamples
+  //   columns (auto oversamples: 10) and `krylov_depth` applications q of X X^T: Rayleigh-Ritz on the
+  //   (q + 1) b dimensional space [X W, (X X^T) X W, ..., (X X^T)^q X W]. It reads X 2 (q + 1) b columns' worth
+  //   (randomized: 2 (q + 1) (k + p)), holds the float32 basis (n x (q+1) b) and B^T = X^T Q (d x (q+1) b)
+  //   and nothing else of that size. See bench/pca_fit_bench.cc and src/aggregate/pca_krylov.cc.
+  //   KNOWN LIMITATION: on the order-3 fixture (533 x 2048 -> 32) the basis loses orthogonality inside a block
+  //   from depth 2 on (rank exhaustion in float32), so auto does not choose it yet.
   PcaSolver solver = PcaSolver::kAuto;
   // Subspace-iteration passes and oversampling. The eigenvalues of the trailing components converge like
   // (S_{k+p+1} / S_k)^(4q+2) (measured on the fixture); VLAD spectra decay slowly (fixture order 0:
@@ -126,6 +134,9 @@ struct PcaFitOptions {
   // q = 10, which reaches 1e-4 relative accuracy for S_2k / S_k down to 0.8. See bench/pca_fit_bench.cc.
   int power_iterations = 10;
   int64_t oversamples = -1;  // -1 = auto: max(10, n_components), clamped to min(n, d) - n_components
+  // Block Krylov depth q (block-krylov only; not a config key yet), clamped so that (q + 1) b <= min(n, d).
+  // 3 is exact to 6e-8 on bench_pca_fit's rank-4096 spectrum at k = 1024; full-rank 1/j spectra need 4-5.
+  int krylov_depth = 3;
   uint64_t seed = 42;        // randomized solver only
   int threads = 0;           // 0 = ResolveThreads default; BLAS and our own loops
   int64_t exact_max_dim = 8000;

@@ -257,6 +257,67 @@ TEST(Pca, ExactSolversAndRandomizedAgree) {
   EXPECT_EQ(gram.components, gram2.components);
 }
 
+TEST(Pca, BlockKrylovAgreesWithExactAndIsThreadCountIndependent) {
+  const int64_t n = 300, d = 200, k = 16;
+  const std::vector<float> data = DecayingData(n, d, 40, 3);
+  auto fit = [&](PcaSolver solver, int threads, PcaFitReport* rep = nullptr) {
+    std::vector<float> x = data;
+    PcaFitOptions o;
+    o.n_components = k;
+    o.solver = solver;
+    o.threads = threads;
+    return FitPca(x.data(), n, d, o, rep);
+  };
+  const PcaModel exact = fit(PcaSolver::kExact, 1);
+  PcaFitReport rep;
+  const PcaModel bk = fit(PcaSolver::kBlockKrylov, 1, &rep);
+  EXPECT_EQ(rep.solver, "block-krylov");
+  EXPECT_EQ(bk.solver, "block-krylov");
+  EXPECT_EQ(rep.oversamples, 10);       // auto
+  EXPECT_EQ(rep.power_iterations, 3);   // krylov_depth
+  EXPECT_EQ(bk.seed, 42u);
+  ExpectModelsAgree(exact, bk, k, 1e-5, 1 - 1e-6);
+  // A difference of nearly equal sums: 4e-5 relative measured.
+  EXPECT_NEAR(bk.noise_variance, exact.noise_variance, 1e-4 * exact.noise_variance);
+  const PcaModel bk2 = fit(PcaSolver::kBlockKrylov, 2);
+  EXPECT_EQ(bk.components, bk2.components);
+  EXPECT_EQ(bk.explained_variance, bk2.explained_variance);
+  EXPECT_EQ(bk.singular_values, bk2.singular_values);
+}
+
+// Full-rank data whose eigenvalues decay like 1/j (x_ij = g_ij / sqrt(j + 1)): the slow decay of VLAD spectra.
+TEST(Pca, BlockKrylovOnASlowlyDecayingFullRankSpectrum) {
+  const int64_t n = 1200, d = 600, k = 24;
+  GaussianStream g(5);
+  std::vector<float> data(static_cast<size_t>(n * d));
+  for (int64_t i = 0; i < n; ++i)
+    for (int64_t j = 0; j < d; ++j) data[i * d + j] = static_cast<float>(g.Next() / std::sqrt(j + 1.0));
+  std::vector<float> a = data, b = data;
+  PcaFitOptions o;
+  o.n_components = k;
+  o.solver = PcaSolver::kExact;
+  const PcaModel exact = FitPca(a.data(), n, d, o);
+  o.solver = PcaSolver::kBlockKrylov;
+  o.krylov_depth = 5;
+  const PcaModel bk = FitPca(b.data(), n, d, o);
+  ExpectModelsAgree(exact, bk, k, 1e-4, 0.9999);
+}
+
+TEST(Pca, AutoStaysRandomizedAboveTheExactLimit) {
+  const int64_t n = 300, d = 200, k = 8;
+  std::vector<float> x = DecayingData(n, d, 40, 7);
+  PcaFitOptions o;
+  o.n_components = k;
+  o.exact_max_dim = 100;
+  PcaFitReport rep;
+  const PcaModel m = FitPca(x.data(), n, d, o, &rep);
+  EXPECT_EQ(rep.solver, "randomized");
+  EXPECT_EQ(m.ToSklearn().svd_solver, "randomized");
+  PcaFitOptions bad;
+  bad.krylov_depth = 0;
+  EXPECT_THROW_WITH(bad.Check(), "pca.krylov_depth = 0");
+}
+
 TEST(Pca, RandomizedOnLowRankDataFallsBackToHouseholder) {
   // Rank 6 (+1e-3 noise) with k + p = 26 > rank: the range blocks are ill-conditioned, CholeskyQR2 refuses
   // them and Householder QR takes over; the result must still be the exact one.
@@ -392,7 +453,7 @@ TEST_P(PcaFixture, TransformMatchesReference) {
 TEST_P(PcaFixture, FitMatchesSklearnArpack) {
   const Fixture fx = LoadFixture(GetParam());
   const int64_t k = fx.sk.n_components;
-  // The randomized solver is given 4k oversamples: order 0's spectrum is flat (S_64 / S_32 = 0.81, S_160 / S_32
+  // (block-krylov is not run here: it fails on order 3, see PcaFitOptions.) The randomized solver is given 4k oversamples: order 0's spectrum is flat (S_64 / S_32 = 0.81, S_160 / S_32
   // = 0.56) and the projection is sensitive to component errors far below what |cos| shows.
   for (const char* solver : {"auto", "randomized"}) {
     SCOPED_TRACE(solver);

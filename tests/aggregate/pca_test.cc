@@ -484,7 +484,11 @@ TEST_P(PcaFixture, FitMatchesSklearnArpack) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Orders, PcaFixture, ::testing::Values(0, 1, 2, 3),
-                         [](const auto& info) { return "o" + std::to_string(info.param); });
+                         [](const auto& info) {
+                           std::string name = "o";  // not "o" + to_string(): GCC 12's -Wrestrict false positive
+                           name += std::to_string(info.param);
+                           return name;
+                         });
 
 }  // namespace
 }  // namespace vpr

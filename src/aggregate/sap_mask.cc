@@ -47,7 +47,7 @@ std::vector<uint8_t> RegionMasksAtSam(const ImageMasks& masks, const BoolMatrix&
 // Dot products of each grid feature with itself and its neighbours (dy, dx) in {(0,1), (1,-1), (1,0), (1,1)}.
 class NeighbourGram {
  public:
-  NeighbourGram(const double* G, int h, int w, int D) : h_(h), w_(w), v_(static_cast<size_t>(h) * w * 5, 0.0) {
+  NeighbourGram(const double* G, int h, int w, int D) : w_(w), v_(static_cast<size_t>(h) * w * 5, 0.0) {
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
         const double* a = G + (static_cast<size_t>(y) * w + x) * D;
@@ -79,7 +79,7 @@ class NeighbourGram {
   }
 
  private:
-  int h_, w_;
+  int w_;
   std::vector<double> v_;
 };
 

@@ -197,6 +197,8 @@ ConfigField Field(std::string key, std::string group, std::string meaning, Ref r
     }
     (void)c;
     (void)next;
+    (void)ref;  // used only by the bool instantiation (clang's -Wunused-lambda-capture otherwise)
+    (void)spec;
     return false;
   };
   f.value_text = [get](const PipelineConfig& c) { return ToText(get(c)); };

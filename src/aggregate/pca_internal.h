@@ -134,6 +134,9 @@ struct Svd {
 
 // Throws when a singular value is not above 1e-6 of the largest (numerical rank < k).
 void CheckRank(const std::vector<double>& s, int64_t n, int64_t d);
+// Rows [0, n) x columns [j0, j0 + w) of the row-major n x d float matrix into the row-major n x w double buffer
+// `out`. Read column-major, the same call copies rows [j0, j0 + w) of a d-row matrix with n columns.
+void ColumnBlockToDouble(const float* x, int64_t n, int64_t d, int64_t j0, int64_t w, double* out, int threads);
 
 // Randomized block Krylov (pca_krylov.cc): blocks of b columns, depth q, on the centred row-major n x d x.
 Svd BlockKrylov(const float* x, int64_t n, int64_t d, int64_t k, int64_t b, int q, uint64_t seed, int threads,

@@ -25,18 +25,6 @@ namespace {
 
 constexpr int64_t kRowBlock = 1024;  // rows converted to float64 at a time (fixed: part of the reduction order)
 
-// Rows [r0, r0 + h) of the column-major float rows x cols matrix a (leading dimension lda) into the
-// column-major h x cols float64 buffer out.
-void RowsToDouble(const float* a, int64_t lda, int64_t cols, int64_t r0, int64_t h, double* out, int threads) {
-  ForChunks(cols, 64, threads, [&](int64_t, int64_t c0, int64_t c1) {
-    for (int64_t c = c0; c < c1; ++c) {
-      const float* src = a + c * lda + r0;
-      double* dst = out + c * h;
-      for (int64_t i = 0; i < h; ++i) dst[i] = src[i];
-    }
-  });
-}
-
 // G (cols x cols, upper triangle) = A^T A in float64, by fixed row blocks of A.
 void GramUpper(const float* a, int64_t rows, int64_t cols, int64_t lda, std::vector<double>& g,
                std::vector<double>& buf, int threads) {
@@ -44,7 +32,7 @@ void GramUpper(const float* a, int64_t rows, int64_t cols, int64_t lda, std::vec
   buf.resize(static_cast<size_t>(std::min(kRowBlock, rows) * cols));
   for (int64_t r0 = 0; r0 < rows; r0 += kRowBlock) {
     const int64_t h = std::min(kRowBlock, rows - r0);
-    RowsToDouble(a, lda, cols, r0, h, buf.data(), threads);
+    ColumnBlockToDouble(a, cols, lda, r0, h, buf.data(), threads);
     DetSyrkUpper(true, cols, h, buf.data(), h, g.data(), cols, threads);
   }
 }
@@ -74,7 +62,7 @@ void StreamedCholeskyQr(float* a, int64_t rows, int64_t cols, int64_t lda, bool 
             pass, rows, cols, info);
     for (int64_t r0 = 0; r0 < rows; r0 += kRowBlock) {
       const int64_t h = std::min(kRowBlock, rows - r0);
-      RowsToDouble(a, lda, cols, r0, h, buf.data(), threads);
+      ColumnBlockToDouble(a, cols, lda, r0, h, buf.data(), threads);
       ForChunks(h, 256, threads, [&](int64_t, int64_t i0, int64_t i1) {
         const int m = static_cast<int>(i1 - i0), ldb = static_cast<int>(h);
         const double one = 1.0;
@@ -115,7 +103,7 @@ void TimesSmall(const float* a, int64_t rows, int64_t lda, int64_t kk, const std
   std::vector<double> out(static_cast<size_t>(std::min(kRowBlock, rows) * k));
   for (int64_t r0 = 0; r0 < rows; r0 += kRowBlock) {
     const int64_t h = std::min(kRowBlock, rows - r0);
-    RowsToDouble(a, lda, kk, r0, h, buf.data(), threads);
+    ColumnBlockToDouble(a, kk, lda, r0, h, buf.data(), threads);
     DetGemm(CblasNoTrans, CblasNoTrans, h, k, kk, 1.0, buf.data(), h, w.data(), kk, 0.0, out.data(), h, threads, 256);
     fn(r0, h, out.data());
   }

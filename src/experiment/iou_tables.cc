@@ -4,7 +4,6 @@
 
 #include "experiment/seal.h"
 #include "util/error.h"
-#include "util/log.h"
 
 namespace vpr {
 namespace {
@@ -88,13 +87,12 @@ int64_t LoadIouTablesFrom(const fs::path& dir, const std::string& prefix, int64_
   int64_t next = first;
   while (next < stop) {
     const fs::path p = dir / IouTablePartName(prefix, next);
-    std::error_code ec;
-    if (!fs::exists(p, ec)) break;
+    // Absent: nullopt silently; unusable: ReadSealedArtefact has reported why.
     const std::optional<std::string> payload = ReadSealedArtefact(p, kIouKind, ArtefactIdentity(p));
-    if (!payload) break;  // ReadSealedArtefact reported why
+    if (!payload) break;
     std::vector<IouTable> part;
     if (!ParsePart(*payload, next, max_images, &part)) {
-      LogWarn("ignoring unusable artefact '{}' (it will be recomputed)", p.string());
+      ReportUnusableArtefact(p, "intact but not the IoU tables of its images");
       break;
     }
     next += static_cast<int64_t>(part.size());

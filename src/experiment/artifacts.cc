@@ -45,8 +45,12 @@ DescriptorPartWriter::DescriptorPartWriter(fs::path dir, std::string prefix, int
 
 void DescriptorPartWriter::Add(const float* rows, int64_t n) { pending_.Append(rows, n); }
 
+bool DescriptorPartWriter::Full() const {
+  return static_cast<int64_t>(pending_.data.size() * sizeof(float)) >= part_bytes_;
+}
+
 void DescriptorPartWriter::FlushIfFull() {
-  if (static_cast<int64_t>(pending_.data.size() * sizeof(float)) >= part_bytes_) Flush();
+  if (Full()) Flush();
 }
 
 void DescriptorPartWriter::Flush() {

@@ -29,7 +29,8 @@ class DescriptorPartWriter {
  public:
   DescriptorPartWriter(fs::path dir, std::string prefix, int dim, int64_t first_image, int64_t part_bytes);
   void Add(const float* rows, int64_t n);  // one image with n rows
-  void FlushIfFull();                      // writes a part when the pending images hold >= part_bytes
+  bool Full() const;                       // the pending images hold >= part_bytes
+  void FlushIfFull();                      // writes a part when Full()
   void Flush();                            // writes the pending images (if any) as one part
  private:
   fs::path dir_;

@@ -417,17 +417,16 @@ void DescribeImages(const SplitInput& in, const Dataset& ds, const ImageDescribe
   std::optional<DescriptorPartWriter> writer;
   if (!dir.empty()) writer.emplace(dir, prefix, out->dim, begin, part_bytes);
   const bool with_tables = d.options().iou_tables;
-  // The pending part (DescriptorPartWriter::FlushIfFull's rule: a part ends at a group boundary once its
-  // rows hold >= part_bytes), so that the tables of a part are written just before it.
+  // The tables of the writer's pending part (a part ends at a group boundary once it is Full()), so that they
+  // are written just before it.
   std::vector<IouTable> pending_tables;
-  int64_t pending_first = begin, pending_rows = 0;
+  int64_t pending_first = begin;
   auto flush = [&](bool only_if_full) {
-    if (!writer || (only_if_full && pending_rows * out->dim * static_cast<int64_t>(sizeof(float)) < part_bytes)) return;
+    if (!writer || (only_if_full && !writer->Full())) return;
     if (with_tables && !pending_tables.empty()) SaveIouTablePart(dir, prefix, pending_first, pending_tables);
     writer->Flush();
     pending_first += static_cast<int64_t>(pending_tables.size());
     pending_tables.clear();
-    pending_rows = 0;
   };
   Progress progress(fmt::format("{} descriptors", in.split), static_cast<size_t>(end - begin));
   // Groups are aligned to absolute multiples of kGroup (a resumed run groups images as a fresh run does;
@@ -467,7 +466,6 @@ void DescribeImages(const SplitInput& in, const Dataset& ds, const ImageDescribe
             if (writer) pending_tables.push_back(std::move(t));
           }
           if (writer) writer->Add(r.descriptors.data(), r.num_segments);
-          pending_rows += r.num_segments;
           progress.Tick();
         }
         flush(/*only_if_full=*/true);

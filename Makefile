@@ -47,11 +47,12 @@ test: build
 	$(MAKE) fuzz-smoke
 
 # libFuzzer targets (fuzz/, docs/robustness.md) in $(FUZZ_BUILD)/, built with clang-14, ASan and UBSan.
-# `make fuzz` runs each target for FUZZ_SECONDS; `make fuzz-smoke` (part of `make test`) for 20 s each,
-# seeded (FUZZ_SEED) and capped at FUZZ_SMOKE_RUNS executions, so a faster machine repeats known inputs.
+# `make fuzz` runs each target for FUZZ_SECONDS; `make fuzz-smoke` (part of `make test`) a fixed number of
+# seeded (FUZZ_SEED) executions per target (fuzz/run.sh: about 15 s each), so every machine tries the same
+# inputs and a finding does not come and go with the machine's speed.
 FUZZ_BUILD      ?= build-fuzz
 FUZZ_SECONDS    ?= 300
-FUZZ_SMOKE_RUNS ?= 100000
+FUZZ_SMOKE_RUNS ?= smoke
 fuzz-build: deps
 	cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang-14 \
 	  -DCMAKE_CXX_COMPILER=clang++-14 -DVPRBENCH_FUZZ=ON -DVPRBENCH_BUILD_TESTS=OFF -DVPRBENCH_BUILD_BENCH=OFF $(CMAKE_ARGS)
@@ -61,7 +62,7 @@ fuzz: fuzz-build
 	fuzz/run.sh $(FUZZ_BUILD) $(FUZZ_SECONDS)
 
 fuzz-smoke: fuzz-build
-	fuzz/run.sh $(FUZZ_BUILD) 20 $(FUZZ_SMOKE_RUNS)
+	fuzz/run.sh $(FUZZ_BUILD) 120 $(FUZZ_SMOKE_RUNS)
 
 # The quickstart experiment (experiments/quickstart.yaml) on its Pitts30K stand-in world: results, the
 # Markdown/LaTeX/CSV report and the plots in $(DEMO_OUT)/, then the HTML page (tables, plots, gallery), a

@@ -2,7 +2,10 @@
 # fuzz/run.sh BUILD_FUZZ SECONDS [RUNS]: runs every libFuzzer target of BUILD_FUZZ (configured with
 # -DVPRBENCH_FUZZ=ON) for SECONDS each, seeded with FUZZ_SEED (default 1), at most RUNS executions each
 # (-1 = no cap), on a fresh corpus made from the seeds (tests/data, datasets/, experiments/ and
-# fuzz_make_seeds). A finding (crash, sanitizer report, leak, timeout, out-of-memory) fails the run; the target
+# fuzz_make_seeds). RUNS=smoke: a fixed number of executions per target, sized to take about 15 s each on a
+# 2-core machine, so that the smoke run of `make test` explores the same inputs on every machine (a time cap
+# would make it explore more or fewer, and a finding appear or not with the machine's load); SECONDS is then
+# only a safety cap. A finding (crash, sanitizer report, leak, timeout, out-of-memory) fails the run; the target
 # and the input file are named. Prints one line per target: executions, corpus size, findings.
 # FUZZ_TARGETS="pickle npy" limits the targets; FUZZ_KEEP=1 keeps the work folder.
 set -u
@@ -40,7 +43,12 @@ printf '%-16s %12s %8s  %s\n' target executions corpus result
 for t in $targets; do
   corpus=$work/corpus/$t; mkdir -p "$corpus" "$findings/$t"
   log=$work/$t.log
-  "$build/fuzz/fuzz_$t" -seed="$seed" -max_total_time="$seconds" -runs="$runs" -timeout=30 -rss_limit_mb=3072 \
+  n=$runs
+  if [ "$runs" = smoke ]; then
+    case $t in mat) n=5000 ;; hdf5) n=60 ;; dataset_yaml) n=15000 ;; run_yaml) n=12000 ;; experiment_yaml) n=8000 ;;
+      *) n=100000 ;; esac
+  fi
+  "$build/fuzz/fuzz_$t" -seed="$seed" -max_total_time="$seconds" -runs="$n" -timeout=30 -rss_limit_mb=3072 \
     -max_len=65536 -print_final_stats=1 -artifact_prefix="$findings/$t/" "$corpus" "$work/seeds/$t" > "$log" 2>&1
   rc=$?
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)

@@ -8,6 +8,7 @@
 #include "datasets/camera.h"
 #include "datasets/image_lists.h"
 #include "util/error.h"
+#include "util/fs.h"
 
 namespace vpr {
 namespace {
@@ -21,12 +22,12 @@ struct Poses {
 // pairing of two natural-sorted listings amounts to when every image has its pose file.
 Poses ReadPoses(const std::vector<std::string>& images, const fs::path& dir, const std::string& ext,
                 const std::string& what) {
-  if (!fs::is_directory(dir)) ThrowInput("{}: pose folder {} does not exist", what, dir.string());
+  if (!IsDirectory(dir)) ThrowInput("{}: pose folder {} does not exist", what, dir.string());
   Poses p;
   p.centres.dim = 3;
   for (const auto& im : images) {
     const fs::path f = dir / (Stem(im) + ext);
-    if (!fs::exists(f)) ThrowInput("{}: image '{}' has no pose file {}", what, im, f.string());
+    if (!PathExists(f)) ThrowInput("{}: image '{}' has no pose file {}", what, im, f.string());
     const BaiduCamera c = ReadBaiduCamera(f);
     p.centres.xyz.insert(p.centres.xyz.end(), c.centre.begin(), c.centre.end());
     p.euler.push_back(EulerZyxDegrees(c.R));

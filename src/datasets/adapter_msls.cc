@@ -16,6 +16,7 @@
 #include "datasets/py_values.h"
 #include "io/npy.h"
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/natsort.h"
 #include "util/strings.h"
 
@@ -49,7 +50,7 @@ void MslsNpy(const AdapterContext& c, const MslsOptions& o, Dataset& ds) {
   const fs::path &db_f = o.db_npy, &q_f = o.q_npy, &qi_f = o.qidx_npy, &p_f = o.pidx_npy;
   const std::string w = "dataset " + c.dataset;
   for (const auto& f : {db_f, q_f, qi_f, p_f})
-    if (!fs::exists(f)) ThrowInput("{}: MSLS ground-truth file {} does not exist", w, f.string());
+    if (!PathExists(f)) ThrowInput("{}: MSLS ground-truth file {} does not exist", w, f.string());
   const std::vector<std::string> db_all = LoadNpy(db_f).ToStrings(db_f.string());
   const std::vector<std::string> q_all = LoadNpy(q_f).ToStrings(q_f.string());
   const std::vector<int64_t> q_idx = LoadNpy(qi_f).ToInt64s(qi_f.string());

@@ -7,6 +7,7 @@
 #include "datasets/py_values.h"
 #include "io/pickle.h"
 #include "util/error.h"
+#include "util/fs.h"
 
 namespace vpr {
 namespace {
@@ -79,7 +80,7 @@ void InsideOutAdapter(const AdapterContext& c, Options& o, Dataset& ds) {
   o.Finish();
   RequireImages(ds, c, true, true);
   for (const auto& f : {dbf, qf})
-    if (!fs::exists(f)) ThrowInput("dataset {}: coordinates pickle {} does not exist", c.dataset, f.string());
+    if (!PathExists(f)) ThrowInput("dataset {}: coordinates pickle {} does not exist", c.dataset, f.string());
   const Points db = PointsOfAllColumns(*py::LoadPickle(dbf), dbf.string());
   const Points q = PointsOfAllColumns(*py::LoadPickle(qf), qf.string());
   for (const auto& [p, f] : {std::pair{&db, &dbf}, std::pair{&q, &qf}}) {

@@ -11,6 +11,7 @@
 #include "datasets/py_values.h"
 #include "io/pickle.h"
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/strings.h"
 
 namespace vpr {
@@ -108,7 +109,7 @@ void RevisitopAdapter(const AdapterContext& c, Options& o, Dataset& ds) {
   const std::string ext = o.Str("extension", ".jpg");
   o.Finish();
   const std::string w = "dataset " + c.dataset;
-  if (!fs::exists(f)) ThrowInput("{}: revisitop ground truth {} does not exist", w, f.string());
+  if (!PathExists(f)) ThrowInput("{}: revisitop ground truth {} does not exist", w, f.string());
   const std::string fext = ToLower(f.extension().string());
   const Gnd g = fext == ".mat" ? ReadGndMat(f) : ReadGndPickle(f);
   if (g.labels.size() != g.qimlist.size())

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/strings.h"
 
 namespace vpr {
@@ -24,7 +25,7 @@ std::vector<double> Numbers(const std::string& line, const fs::path& file, size_
 }  // namespace
 
 BaiduCamera ReadBaiduCamera(const fs::path& file) {
-  if (!fs::exists(file)) ThrowInput("pose file {} does not exist", file.string());
+  if (!PathExists(file)) ThrowInput("pose file {} does not exist", file.string());
   std::vector<std::string> lines;
   std::vector<size_t> numbers;  // original line numbers
   {

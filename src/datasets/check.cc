@@ -6,6 +6,7 @@
 
 #include "io/caches.h"
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/strings.h"
 
 namespace vpr {
@@ -54,13 +55,13 @@ void CheckFolder(Reporter& rep, const char* side, const fs::path& dir, const std
                                          std::string(side) == "database" ? "db" : "q"));
     return;
   }
-  if (!fs::is_directory(dir)) {
+  if (!IsDirectory(dir)) {
     rep.Add(Severity::kError, fmt::format("{} image folder {} does not exist", side, dir.string()));
     return;
   }
   std::vector<std::string> missing;
   for (const auto& im : Unique(images))
-    if (!fs::exists(dir / im)) missing.push_back(im);
+    if (!PathExists(dir / im)) missing.push_back(im);
   if (missing.empty())
     rep.Add(Severity::kOk, fmt::format("{} image files: all {} present in {}", side, Unique(images).size(), dir.string()));
   else
@@ -230,7 +231,7 @@ CheckReport CheckLoadedDataset(const Dataset& ds, const DatasetContext& ctx, con
     const CacheFiles& c = it->second;
     std::vector<std::string> absent;
     for (const auto& f : {c.db_masks, c.q_masks, c.db_features, c.q_features})
-      if (!fs::exists(f)) absent.push_back(f.string());
+      if (!PathExists(f)) absent.push_back(f.string());
     if (!absent.empty()) {
       rep.Add(explicit_backbones ? Severity::kError : Severity::kWarning,
               fmt::format("backbone {}: {} of 4 cache files missing: {}", b, absent.size(), Join(absent, ", ")));
@@ -246,10 +247,10 @@ CheckReport CheckLoadedDataset(const Dataset& ds, const DatasetContext& ctx, con
       rep.Add(Severity::kError, fmt::format("backbone {}: {}", b, e.what()));
     }
     std::optional<std::vector<std::string>> db_cache;
-    if (fs::exists(c.db_masks)) db_cache = CheckMasks(rep, *dm, c.db_masks, ds.db_images, "database", o.deep);
-    if (fs::exists(c.q_masks)) CheckMasks(rep, *dm, c.q_masks, ds.q_images, "query", o.deep);
-    if (fs::exists(c.db_features)) CheckFeatures(rep, ds, c.db_features, c, ds.db_images, "database", b, o.deep);
-    if (fs::exists(c.q_features)) CheckFeatures(rep, ds, c.q_features, c, ds.q_images, "query", b, o.deep);
+    if (PathExists(c.db_masks)) db_cache = CheckMasks(rep, *dm, c.db_masks, ds.db_images, "database", o.deep);
+    if (PathExists(c.q_masks)) CheckMasks(rep, *dm, c.q_masks, ds.q_images, "query", o.deep);
+    if (PathExists(c.db_features)) CheckFeatures(rep, ds, c.db_features, c, ds.db_images, "database", b, o.deep);
+    if (PathExists(c.q_features)) CheckFeatures(rep, ds, c.q_features, c, ds.q_images, "query", b, o.deep);
     if (db_cache) {
       // Positives that cannot be retrieved because their image is not in the database cache.
       const std::unordered_set<std::string> have(db_cache->begin(), db_cache->end());
@@ -268,7 +269,7 @@ CheckReport CheckLoadedDataset(const Dataset& ds, const DatasetContext& ctx, con
     for (const char* which : {"domain", "map"}) {
       try {
         const fs::path v = ResolveVocabulary(ds, which, b, ctx);
-        if (fs::exists(v))
+        if (PathExists(v))
           rep.Add(Severity::kOk, fmt::format("backbone {}: {} vocabulary {}", b, which, v.string()));
         else
           rep.Add(Severity::kWarning, fmt::format("backbone {}: {} vocabulary {} does not exist", b, which, v.string()));
@@ -277,7 +278,7 @@ CheckReport CheckLoadedDataset(const Dataset& ds, const DatasetContext& ctx, con
       }
     }
     for (const auto& [what, p] : {std::pair{"domain", c.pca_domain}, std::pair{"map", c.pca_map}})
-      if (!p.empty() && !fs::exists(p))
+      if (!p.empty() && !PathExists(p))
         rep.Add(Severity::kInfo, fmt::format("backbone {}: no PCA pickle for the {} vocabulary ({}); the harness "
                                              "fits its own", b, what, p.string()));
   }
@@ -311,7 +312,7 @@ ProbeResult ProbeDataset(const std::string& name, const DatasetContext& ctx) {
       p.status = "data root not set";
       return p;
     }
-    if (!fs::is_directory(p.root)) {
+    if (!IsDirectory(p.root)) {
       p.status = "root " + p.root.string() + " not found";
       return p;
     }
@@ -320,7 +321,7 @@ ProbeResult ProbeDataset(const std::string& name, const DatasetContext& ctx) {
     p.num_db = ds.db_images.size();
     p.num_q = ds.q_images.size();
     for (const auto& [b, c] : ds.caches)
-      if (fs::exists(c.db_masks) && fs::exists(c.q_masks) && fs::exists(c.db_features) && fs::exists(c.q_features))
+      if (PathExists(c.db_masks) && PathExists(c.q_masks) && PathExists(c.db_features) && PathExists(c.q_features))
         p.backbones_complete.push_back(b);
     p.status = "ok";
   } catch (const Error& e) {

@@ -3,6 +3,7 @@
 #include <cstdlib>
 
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/strings.h"
 
 namespace vpr {
@@ -69,7 +70,7 @@ std::vector<std::vector<std::string>> ParseCsv(std::string_view text, const fs::
 }
 
 CsvTable ReadCsv(const fs::path& file, std::optional<bool> has_header, size_t numeric_probe) {
-  if (!fs::exists(file)) ThrowInput("CSV file {} does not exist", file.string());
+  if (!PathExists(file)) ThrowInput("CSV file {} does not exist", file.string());
   CsvTable t;
   t.file = file;
   auto rows = ParseCsv(ReadFile(file), file);

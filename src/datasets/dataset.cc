@@ -11,6 +11,7 @@
 #include "datasets/image_lists.h"
 #include "io/caches.h"
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/log.h"
 #include "util/strings.h"
 
@@ -95,9 +96,9 @@ namespace {
 constexpr int kMaxExtends = 8;
 
 YAML::Node LoadYaml(const fs::path& file) {
-  if (!fs::exists(file)) ThrowConfig("dataset descriptor {} does not exist", file.string());
+  if (!PathExists(file)) ThrowConfig("dataset descriptor {} does not exist", file.string());
   try {
-    YAML::Node n = YAML::LoadFile(file.string());
+    YAML::Node n = YAML::Load(ReadFile(file));
     if (!n.IsMap()) ThrowConfig("dataset descriptor {}: expected a mapping at the top level", file.string());
     return n;
   } catch (const YAML::Exception& e) {
@@ -125,7 +126,7 @@ fs::path FindDescriptor(const std::string& name, const DatasetContext& ctx) {
   for (const auto& f : DescriptorFiles(ctx)) {
     YAML::Node n;
     try {
-      n = YAML::LoadFile(f.string());
+      n = YAML::Load(ReadFile(f));
     } catch (const YAML::Exception&) {
       continue;
     }
@@ -356,7 +357,7 @@ std::vector<std::string> ReadImageSpec(const std::string& spec, const Dataset& d
       const auto it = ds.caches.count(kBackboneG) ? ds.caches.find(kBackboneG) : ds.caches.begin();
       if (it == ds.caches.end()) ThrowConfig("{}: `cache` needs a caches entry", what);
       const fs::path masks = db ? it->second.db_masks : it->second.q_masks;
-      if (!fs::exists(masks)) ThrowInput("{}: masks cache {} does not exist", what, masks.string());
+      if (!PathExists(masks)) ThrowInput("{}: masks cache {} does not exist", what, masks.string());
       return MaskCache(masks).ImageNames();
     }
     const fs::path p = Under(ds.root, spec);
@@ -518,7 +519,7 @@ std::vector<std::string> KnownDatasets(const DatasetContext& ctx) {
   std::vector<std::string> names;
   for (const auto& f : DescriptorFiles(ctx)) {
     try {
-      const YAML::Node n = YAML::LoadFile(f.string());
+      const YAML::Node n = YAML::Load(ReadFile(f));
       names.push_back(n.IsMap() && n["name"] ? n["name"].as<std::string>() : f.stem().string());
     } catch (const YAML::Exception& e) {
       LogWarn("dataset descriptor {} cannot be parsed: {}", f.string(), e.what());

@@ -5,6 +5,7 @@
 
 #include "io/npy.h"
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/log.h"
 #include "util/natsort.h"
 #include "util/strings.h"
@@ -46,7 +47,7 @@ std::vector<std::string> ListImageFolder(const fs::path& dir, std::string_view w
 }
 
 std::vector<std::string> ReadNameList(const fs::path& file, std::string_view what) {
-  if (!fs::exists(file)) ThrowInput("{}: image list {} does not exist", what, file.string());
+  if (!PathExists(file)) ThrowInput("{}: image list {} does not exist", what, file.string());
   const std::string ext = ToLower(file.extension().string());
   if (ext == ".npy") {
     const py::NdArray a = LoadNpy(file);

@@ -319,7 +319,7 @@ Value Value::Struct(size_t rows, size_t cols, std::vector<std::string> fields, s
 }
 
 File::File(const fs::path& path) : path_(path) {
-  if (!fs::exists(path)) ThrowInput("MAT file {} does not exist", path.string());
+  if (!PathExists(path)) ThrowInput("MAT file {} does not exist", path.string());
   // matio trusts the sizes a file declares: check the structure first (v7.3 files are HDF5 files).
   const std::string bytes = ReadFile(path);
   if (bytes.compare(0, 10, "MATLAB 7.3") == 0)

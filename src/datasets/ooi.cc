@@ -10,6 +10,7 @@
 
 #include "io/npy.h"
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/strings.h"
 
 namespace vpr {
@@ -104,7 +105,7 @@ std::vector<uint8_t> ResampleMask(const std::vector<uint8_t>& src, int src_w, in
 }
 
 std::vector<uint8_t> ReadMaskFile(const fs::path& file, int* width, int* height) {
-  if (!fs::exists(file)) ThrowInput("mask file {} does not exist", file.string());
+  if (!PathExists(file)) ThrowInput("mask file {} does not exist", file.string());
   const std::string ext = ToLower(file.extension().string());
   if (ext == ".npy") {
     const py::NdArray a = LoadNpy(file);
@@ -182,10 +183,10 @@ void WritePgmMask(const fs::path& file, const std::vector<uint8_t>& mask, int wi
 }
 
 std::vector<OoiAnnotation> ReadOoiAnnotations(const fs::path& file, int image_w, int image_h, int sam_w, int sam_h) {
-  if (!fs::exists(file)) ThrowInput("OOI annotation file {} does not exist", file.string());
+  if (!PathExists(file)) ThrowInput("OOI annotation file {} does not exist", file.string());
   YAML::Node root;
   try {
-    root = YAML::LoadFile(file.string());
+    root = YAML::Load(ReadFile(file));
   } catch (const YAML::Exception& e) {
     ThrowInput("OOI annotation file {}: {}", file.string(), e.what());
   }

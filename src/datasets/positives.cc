@@ -5,6 +5,7 @@
 #include "datasets/image_lists.h"
 #include "io/npy.h"
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/strings.h"
 
 namespace vpr {
@@ -132,7 +133,7 @@ std::vector<std::vector<int64_t>> PositivesFromValue(const py::Value& v, Positiv
 
 std::vector<std::vector<int64_t>> ReadPositivesFile(const fs::path& file, std::string format, PositivesLayout layout,
                                                     int64_t base, const Dataset& ds, std::string_view what) {
-  if (!fs::exists(file)) ThrowInput("{}: positives file {} does not exist", what, file.string());
+  if (!PathExists(file)) ThrowInput("{}: positives file {} does not exist", what, file.string());
   if (base != 0 && base != 1) ThrowConfig("{}: index base must be 0 or 1, got {}", what, base);
   if (format == "auto") {
     format = ToLower(file.extension().string());

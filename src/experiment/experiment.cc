@@ -8,6 +8,7 @@
 
 #include "experiment/run_file.h"
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/strings.h"
 
 namespace vpr {
@@ -307,7 +308,7 @@ YAML::Node RunFileAsExperiment(const fs::path& file, const YAML::Node& doc) {
   if (ds.IsScalar() && (EndsWith(ds.Scalar(), ".yaml") || EndsWith(ds.Scalar(), ".yml"))) {
     const fs::path p = ds.Scalar();
     const fs::path beside = fs::absolute(file).parent_path() / p;
-    ds = YAML::Node(p.is_relative() && fs::exists(beside) ? beside.string() : p.string());
+    ds = YAML::Node(p.is_relative() && PathExists(beside) ? beside.string() : p.string());
   }
   if (!ds.IsScalar()) Fail(file, LineOf(ds), "plan reads run files whose dataset is a name or a descriptor path");
   e["datasets"].push_back(ds);
@@ -341,7 +342,7 @@ bool IsExperimentDocument(const YAML::Node& doc) {
 
 bool IsExperimentFile(const fs::path& file) {
   try {
-    return IsExperimentDocument(YAML::LoadFile(file.string()));
+    return IsExperimentDocument(YAML::Load(ReadFile(file)));
   } catch (const YAML::Exception&) {
     return false;
   }
@@ -351,9 +352,7 @@ namespace {
 Experiment LoadExperimentUnguarded(const fs::path& file) {
   YAML::Node doc;
   try {
-    doc = YAML::LoadFile(file.string());
-  } catch (const YAML::BadFile&) {
-    ThrowInput("cannot read experiment file '{}'", file.string());
+    doc = YAML::Load(ReadFile(file));
   } catch (const YAML::Exception& e) {
     Fail(file, e.mark.line + 1, "YAML error (column {}): {}", e.mark.column + 1, e.msg);
   }

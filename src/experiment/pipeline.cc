@@ -26,6 +26,7 @@
 #include "segments/region_source.h"
 #include "util/blas.h"
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/log.h"
 #include "util/progress.h"
 #include "util/strings.h"
@@ -984,7 +985,7 @@ MemoryEstimate EstimateMemory(const Run& r) {
   const std::optional<int> q_fixed = MakeRegionSource(r.cfg.DescribeFor(true).regions, *r.grid, r.local_count)->FixedCount();
   const auto [db, db_most] = SplitSegments(r.db_in, db_fixed);
   const auto [q, q_most] = SplitSegments(r.q_in, q_fixed);
-  const bool fits = r.cfg.pca.enabled && r.inputs.pca_model.empty() && !(!r.pca_dir.empty() && fs::exists(r.pca_dir / "pca.pkl.seal"));
+  const bool fits = r.cfg.pca.enabled && r.inputs.pca_model.empty() && !(!r.pca_dir.empty() && PathExists(r.pca_dir / "pca.pkl.seal"));
   if (fits) {
     const int64_t n = std::min(db, r.cfg.pca.max_samples), k = r.cfg.pca.fit.n_components;
     add(kFit, fmt::format("training matrix {} x {} float32", Count(n), Count(raw_dim)), 4.0 * n * raw_dim);

@@ -11,6 +11,7 @@
 #include "experiment/pipeline.h"
 #include "experiment/seal.h"
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/log.h"
 #include "util/strings.h"
 
@@ -94,9 +95,7 @@ RunPlan PlanRunFileUnguarded(const RunFileOptions& o) {
   const fs::path config_path = o.config;
   YAML::Node doc;
   try {
-    doc = YAML::LoadFile(config_path.string());
-  } catch (const YAML::BadFile&) {
-    ThrowInput("cannot read run configuration '{}'", config_path.string());
+    doc = YAML::Load(ReadFile(config_path));
   } catch (const YAML::Exception& e) {
     ThrowConfig("'{}': YAML error at line {}, column {}: {}", config_path.string(), e.mark.line + 1, e.mark.column + 1,
                 e.msg);
@@ -140,7 +139,7 @@ RunPlan PlanRunFileUnguarded(const RunFileOptions& o) {
     const std::string s = ds_node.as<std::string>();
     if (EndsWith(s, ".yaml") || EndsWith(s, ".yml")) {
       fs::path p = s;
-      if (p.is_relative()) p = fs::exists(config_dir / p) ? config_dir / p : ctx.data_root / p;
+      if (p.is_relative()) p = PathExists(config_dir / p) ? config_dir / p : ctx.data_root / p;
       ds_node = YAML::Node(p.string());
     }
   }

@@ -17,6 +17,7 @@
 #include "experiment/seal.h"
 #include "experiment/stand_in.h"
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/log.h"
 #include "util/progress.h"
 #include "util/strings.h"
@@ -99,7 +100,7 @@ ExperimentPlan PlanExperiment(const fs::path& file, const ExperimentRunOptions& 
   if (!exp->paper.empty()) {
     plan.paper_file = exp->paper.is_absolute() ? exp->paper : ProjectSourceDir() / exp->paper;
     try {
-      const YAML::Node p = YAML::LoadFile(plan.paper_file.string());
+      const YAML::Node p = YAML::Load(ReadFile(plan.paper_file));
       plan.paper_table = p["id"] ? p["id"].as<std::string>() : "";
     } catch (const YAML::Exception&) {
       ThrowConfig("{}: paper: cannot read '{}'", file.string(), plan.paper_file.string());
@@ -132,7 +133,7 @@ ExperimentPlan PlanExperiment(const fs::path& file, const ExperimentRunOptions& 
     YAML::Node node = o.stand_in ? StandInNode(c.descriptor, standins) : c.descriptor;
     // A relative descriptor path that is not beside the experiment is looked up under the data root.
     if (!o.stand_in && node.IsScalar() && (EndsWith(node.Scalar(), ".yaml") || EndsWith(node.Scalar(), ".yml")) &&
-        fs::path(node.Scalar()).is_relative() && !fs::exists(node.Scalar()))
+        fs::path(node.Scalar()).is_relative() && !PathExists(node.Scalar()))
       node = YAML::Node((plan.ctx.data_root / node.Scalar()).string());
     const std::string key = FlowText(node);
     if (!plan.datasets.count(key) && !plan.missing.count(BaseName(c.descriptor) + "#" + key)) {
@@ -155,7 +156,7 @@ ExperimentPlan PlanExperiment(const fs::path& file, const ExperimentRunOptions& 
         for (const fs::path* p : {&in.vocabulary, &in.pca_model, &in.precomputed})
           if (!p->empty()) need.push_back(*p);
         for (const auto& p : need)
-          if (!fs::exists(p)) absent.push_back(p.string());
+          if (!PathExists(p)) absent.push_back(p.string());
       } catch (const Error& err) {
         absent.push_back(err.what());
       }
@@ -172,7 +173,7 @@ ExperimentPlan PlanExperiment(const fs::path& file, const ExperimentRunOptions& 
                          : HasParts(pc.dirs.descriptors, "db")                                      ? "partial"
                                                                                                     : "none";
         pc.pca = !c.config.pca.enabled ? "off" : !pc.dirs.pca_model.empty() ? "file"
-                 : fs::exists(pc.dirs.pca / "pca.pkl.seal")                     ? "cached" : "none";
+                 : PathExists(pc.dirs.pca / "pca.pkl.seal")                     ? "cached" : "none";
         pc.done = !o.force && ReadSealedResult(pc.result_file, pc.run_id).has_value();
       }
     }

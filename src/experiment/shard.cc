@@ -10,6 +10,7 @@
 #include "experiment/locks.h"
 #include "experiment/seal.h"
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/log.h"
 #include "util/strings.h"
 
@@ -188,7 +189,7 @@ class ShardRunner {
     const Dataset& ds = *work_.cells[u.cell].dataset;
     switch (u.kind) {
       case Kind::kPca:
-        return fs::exists(u.dirs.pca / "pca.pkl.seal") && fs::exists(u.dirs.pca / "pca.json");  // seal written last
+        return PathExists(u.dirs.pca / "pca.pkl.seal") && PathExists(u.dirs.pca / "pca.json");  // seal written last
       case Kind::kRange: {
         const auto ndb = static_cast<int64_t>(ds.db_images.size()), nq = static_cast<int64_t>(ds.q_images.size());
         const ImageRange d = ShardRange(ndb, u.range, shard_.count), q = ShardRange(nq, u.range, shard_.count);

@@ -13,6 +13,7 @@
 #include "synth/synth.h"
 #include "synth/world.h"
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/log.h"
 #include "util/strings.h"
 
@@ -79,9 +80,9 @@ WorldFiles EnsureWorld(const synth::SynthOptions& o, const fs::path& root) {
   w.dir = root / ("world-" + OptionsKey(o));
   w.world = synth::BuildWorld(o);
   w.paths = synth::SynthLayout(o, w.dir);
-  if (fs::exists(w.dir / "done")) {
+  if (PathExists(w.dir / "done")) {
     // Worlds written before synth drew pictures get them now (the caches are untouched).
-    if (!fs::exists(w.dir / "images-done")) {
+    if (!PathExists(w.dir / "images-done")) {
       synth::WriteViewImages(w.world, w.dir, o.threads);
       WriteFileAtomic(w.dir / "images-done", "ok\n");
     }
@@ -116,7 +117,7 @@ void WriteList(const fs::path& p, const std::vector<std::string>& names) { Write
 // table 10's FastSAM 480x640 row).
 fs::path EnsureUpsampledMasks(const fs::path& src, int factor) {
   const fs::path dst = src.parent_path() / fmt::format("{}_x{}.h5", src.stem().string(), factor);
-  if (fs::exists(dst)) return dst;
+  if (PathExists(dst)) return dst;
   const fs::path tmp = src.parent_path() / fmt::format(".{}_x{}.{}.h5", src.stem().string(), factor, getpid());
   {
     const MaskCache in(src);

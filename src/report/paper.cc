@@ -8,6 +8,7 @@
 #include <set>
 
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/natsort.h"
 #include "util/strings.h"
 
@@ -80,9 +81,7 @@ std::string PaperEntry::Describe() const {
 PaperReference LoadPaperReference(const fs::path& path) {
   YAML::Node root;
   try {
-    root = YAML::LoadFile(path.string());
-  } catch (const YAML::BadFile&) {
-    ThrowInput("paper reference {}: cannot open the file", path.string());
+    root = YAML::Load(ReadFile(path));
   } catch (const YAML::Exception& e) {
     ThrowInput("paper reference {}:{}: YAML syntax error: {}", path.string(), e.mark.line + 1, e.msg);
   }
@@ -177,7 +176,7 @@ PaperReference LoadPaperReference(const fs::path& path) {
 }
 
 std::vector<PaperReference> LoadPaperReferences(const fs::path& dir) {
-  if (!fs::is_directory(dir)) ThrowInput("paper references: {} is not a folder", dir.string());
+  if (!IsDirectory(dir)) ThrowInput("paper references: {} is not a folder", dir.string());
   std::vector<std::string> names;
   for (const auto& e : fs::directory_iterator(dir))
     if (e.is_regular_file() && e.path().extension() == ".yaml") names.push_back(e.path().filename().string());

@@ -1,6 +1,7 @@
 #include "util/fs.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -18,9 +19,15 @@ std::string ReadFile(const fs::path& path) {
   const int fd = ::open(path.c_str(), O_RDONLY);
   if (fd < 0) ThrowInput("cannot open '{}': {}", path.string(), std::strerror(errno));
   // One buffer sized from the file, filled by read(2): large pickles and artefacts load at disk speed.
-  // It grows in 64 KiB steps if the file is longer than it was when opened.
-  const off_t size = ::lseek(fd, 0, SEEK_END);
-  ::lseek(fd, 0, SEEK_SET);
+  // It grows in 64 KiB steps if the file is longer than it was when opened (or is a pipe or device, whose
+  // size says nothing). lseek on a folder reports an absurd size, so a folder is refused first.
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || S_ISDIR(st.st_mode)) {
+    const int e = S_ISDIR(st.st_mode) ? EISDIR : errno;
+    ::close(fd);
+    ThrowInput("cannot read '{}': {}", path.string(), std::strerror(e));
+  }
+  const off_t size = S_ISREG(st.st_mode) ? st.st_size : 0;
   std::string out(size > 0 ? static_cast<size_t>(size) : 0, '\0');
   size_t done = 0;
   for (;;) {
@@ -39,6 +46,18 @@ std::string ReadFile(const fs::path& path) {
   out.resize(done);
   return out;
 }
+
+namespace {
+fs::file_status CheckedStatus(const fs::path& path) {
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec && st.type() != fs::file_type::not_found) ThrowInput("cannot look up '{}': {}", path.string(), ec.message());
+  return st;
+}
+}  // namespace
+
+bool PathExists(const fs::path& path) { return fs::exists(CheckedStatus(path)); }
+bool IsDirectory(const fs::path& path) { return fs::is_directory(CheckedStatus(path)); }
 
 void EnsureDir(const fs::path& dir) {
   if (dir.empty()) return;

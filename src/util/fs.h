@@ -11,7 +11,12 @@ namespace vpr {
 
 namespace fs = std::filesystem;
 
-std::string ReadFile(const fs::path& path);
+std::string ReadFile(const fs::path& path);  // a named error for a missing file, a folder or a read error
+
+// fs::exists and fs::is_directory without the std::filesystem_error they throw for a name that is too long or a
+// folder that cannot be searched: those become a named vpr::Error; "not there" is false, as before.
+bool PathExists(const fs::path& path);
+bool IsDirectory(const fs::path& path);
 void WriteFileAtomic(const fs::path& path, std::string_view bytes);
 void EnsureDir(const fs::path& dir);
 

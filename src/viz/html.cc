@@ -6,6 +6,7 @@
 
 #include "report/results.h"
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/log.h"
 #include "viz/draw.h"
 
@@ -70,7 +71,7 @@ std::string RenderHtml(const HtmlReport& r) {
   for (const auto& t : r.tables) out += report::ToHtml(t, wo);
   if (!r.plots.empty()) out += "<h2>Plots</h2>\n";
   for (const auto& p : r.plots) {
-    if (p.extension() != ".png" || !fs::exists(p)) continue;
+    if (p.extension() != ".png" || !PathExists(p)) continue;
     out += Figure(ReadFile(p), p.stem().string(), "plot");
   }
   out += "<h2>Gallery</h2>\n";
@@ -180,7 +181,7 @@ fs::path WriteExperimentHtml(const ExperimentPlan& plan, const std::vector<nlohm
   page.plots = files.plots;
   std::vector<fs::path> result_files;
   for (const auto& c : plan.cells)
-    if (fs::exists(c.result_file)) result_files.push_back(c.result_file);
+    if (PathExists(c.result_file)) result_files.push_back(c.result_file);
   GalleryOptions go;
   go.recompute = recompute;
   go.pictures_dir = dir / "gallery";

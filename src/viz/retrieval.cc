@@ -7,6 +7,7 @@
 #include "report/results.h"
 #include "segments/region_source.h"
 #include "util/error.h"
+#include "util/fs.h"
 #include "util/log.h"
 
 namespace vpr::viz {
@@ -15,7 +16,7 @@ namespace {
 
 // The data root that makes the descriptor's relative `root` land on the folder the result recorded.
 std::string DataRootFor(const nlohmann::ordered_json& result, const fs::path& descriptor) {
-  const YAML::Node d = YAML::LoadFile(descriptor.string());
+  const YAML::Node d = YAML::Load(ReadFile(descriptor));
   const fs::path root = d["root"] ? fs::path(d["root"].as<std::string>()) : fs::path();
   fs::path recorded = fs::path(result.at("dataset").value("root", std::string())).lexically_normal();
   if (root.empty() || root.is_absolute() || recorded.empty()) return "";
@@ -30,7 +31,7 @@ std::string DataRootFor(const nlohmann::ordered_json& result, const fs::path& de
 fs::path FindWorkDir(const fs::path& result_file) {
   fs::path dir = fs::absolute(result_file).parent_path();
   for (int up = 0; up < 3 && !dir.empty(); ++up, dir = dir.parent_path())
-    if (fs::is_directory(dir / "work")) return dir / "work";
+    if (IsDirectory(dir / "work")) return dir / "work";
   return {};
 }
 
@@ -40,7 +41,7 @@ Dataset ResultDataset(const nlohmann::ordered_json& result, const RecomputeOptio
   fs::path descriptor = o.dataset;
   if (descriptor.empty()) descriptor = result.at("dataset").value("descriptor", std::string());
   std::string data_root = o.data_root;
-  if (descriptor.empty() || !fs::exists(descriptor)) {
+  if (descriptor.empty() || !PathExists(descriptor)) {
     // A dataset given by name (datasets/NAME.yaml) records that descriptor; fall back to the name.
     const DatasetContext ctx = MakeDatasetContext(data_root, o.datasets_dir, o.vocab_root);
     return LoadDataset(YAML::Node(result.at("dataset").at("name").get<std::string>()), ctx);

@@ -1,0 +1,2 @@
+# The dataset descriptor is a folder: yaml-cpp let std::ios_base::failure ("Is a directory") escape.
+dataset: .

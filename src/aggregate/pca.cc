@@ -502,6 +502,8 @@ void PcaFitOptions::Check() const {
   if (oversamples < -1) ThrowConfig("pca.oversamples = {}: expected >= 0, or -1 for auto", oversamples);
   if (threads < 0) ThrowConfig("pca.threads = {}: expected >= 0 (0 = default)", threads);
   if (krylov_depth < 1 || krylov_depth > 50) ThrowConfig("pca.krylov_depth = {}: expected 1..50", krylov_depth);
+  if (krylov_start_iterations < 0 || krylov_start_iterations > 50)
+    ThrowConfig("pca.krylov_start_iterations = {}: expected 0..50", krylov_start_iterations);
   if (exact_max_dim < 0 || exact_max_dim > kExactHardLimit)
     ThrowConfig("pca.exact_max_dim = {}: expected 0..{}", exact_max_dim, kExactHardLimit);
 }
@@ -522,7 +524,7 @@ PcaModel FitPca(float* X, int64_t n, int64_t d, const PcaFitOptions& o, PcaFitRe
     ThrowConfig("pca.solver = '{}' needs a float64 {} x {} {} matrix (n_samples = {}, n_features = {}); the limit is "
                 "{}: use 'block-krylov' or 'randomized'",
                 EnumName(o.solver), exact_dim, exact_dim, gram ? "Gram" : "covariance", n, d, kExactHardLimit);
-  const bool randomized = o.solver != PcaSolver::kBlockKrylov;  // auto at scale: still randomized
+  const bool randomized = o.solver == PcaSolver::kRandomized;  // auto at scale: block-krylov
   const int threads = ResolveThreads(o.threads);
   // BLAS and LAPACK run single-threaded; parallelism comes from our fixed partitions (DetGemm, ForChunks), so
   // the model is bitwise the same at any thread count.
@@ -530,10 +532,12 @@ PcaModel FitPca(float* X, int64_t n, int64_t d, const PcaFitOptions& o, PcaFitRe
   PcaFitReport local;
   PcaFitReport& rep = report ? *report : local;
   rep = PcaFitReport{};
-  // Stages: centring, then 3 (exact), power_iterations + 5 (randomized) or krylov_depth + 6 (block Krylov),
-  // then the model.
+  // Stages: centring, then 3 (exact), power_iterations + 5 (randomized) or krylov_start_iterations +
+  // krylov_depth + 6 (block Krylov; fewer when the Krylov space is exhausted early), then the model.
   Progress progress(fmt::format("PCA fit {} x {} -> {} (stages)", n, d, k),
-                    static_cast<size_t>(exact ? 5 : randomized ? o.power_iterations + 7 : o.krylov_depth + 8));
+                    static_cast<size_t>(exact        ? 5
+                                        : randomized ? o.power_iterations + 7
+                                                     : o.krylov_start_iterations + o.krylov_depth + 8));
   StageTimer timer(&rep, &progress);
 
   // Column means in double (sklearn's mean_ is their float32 rounding); also rejects non-finite input.
@@ -592,7 +596,8 @@ PcaModel FitPca(float* X, int64_t n, int64_t d, const PcaFitOptions& o, PcaFitRe
     rep.solver = "block-krylov";
     rep.oversamples = p;
     rep.power_iterations = q;
-    svd = BlockKrylov(X, n, d, k, k + p, q, o.seed, threads, timer);
+    svd = BlockKrylov(X, n, d, k, k + p, q, o.krylov_start_iterations, o.seed, threads, timer);
+    rep.basis_dim = svd.basis_dim;
   }
 
   PcaModel m;

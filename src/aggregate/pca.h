@@ -113,7 +113,7 @@ void PcaTransform(const PcaModel& m, const float* x, int64_t n, float* out, PcaP
 struct PcaFitOptions {
   int64_t n_components = 1024;
   bool whiten = true;
-  // auto: exact when min(n, d) <= exact_max_dim, else randomized (block-krylov is opt-in: see there).
+  // auto: exact when min(n, d) <= exact_max_dim, else block-krylov.
   // exact: eigendecomposition (LAPACK dsyevr, float64) of the Gram matrix Xc Xc^T (n <= d) or of the
   //   covariance Xc^T Xc (d < n), whichever is smaller; refused above kExactHardLimit. exact-gram and
   //   exact-covariance force one of the two.
@@ -121,12 +121,17 @@ struct PcaFitOptions {
   //   matrix of n_components + oversamples columns, `power_iterations` passes of X^T then X, each followed by
   //   a float64 Householder QR; products in float32 sgemm on the caller's buffer.
   // block-krylov: randomized block Krylov (Musco & Musco 2015) with blocks of b = n_components + oversamples
-  //   columns (auto oversamples: 10) and `krylov_depth` applications q of X X^T: Rayleigh-Ritz on the
-  //   (q + 1) b dimensional space [X W, (X X^T) X W, ..., (X X^T)^q X W]. It reads X 2 (q + 1) b columns' worth
-  //   (randomized: 2 (q + 1) (k + p)), holds the float32 basis (n x (q+1) b) and B^T = X^T Q (d x (q+1) b)
-  //   and nothing else of that size. See bench/pca_fit_bench.cc and src/aggregate/pca_krylov.cc.
-  //   KNOWN LIMITATION: on the order-3 fixture (533 x 2048 -> 32) the basis loses orthogonality inside a block
-  //   from depth 2 on (rank exhaustion in float32), so auto does not choose it yet.
+  //   columns (auto oversamples: 10): a seeded Gaussian start block X W refined by `krylov_start_iterations`
+  //   subspace iterations s, then `krylov_depth` applications q of X X^T, Rayleigh-Ritz (float64) on the
+  //   span of [Y, (X X^T) Y, ..., (X X^T)^q Y], Y = (X X^T)^s X W. The float32 basis is orthonormalised block by
+  //   block (Gram-Schmidt twice, rank-revealing SVQB); directions of a new block that lie numerically inside
+  //   the basis are dropped (deflation), so rank-deficient data and exhausted Krylov spaces stay exact. It
+  //   reads X 2 (s + q + 1) b columns' worth (randomized: 2 (q + 1) (k + p)), holds the float32 basis
+  //   (n x (q+1) b) and B^T = X^T Q (d x (q+1) b) and nothing else of that size. Defaults (s = 3, q = 3,
+  //   p = 10) on a full-rank spectrum with eigenvalues ~ 1/j (n = 8000, d = 8192, k = 512, S_2k / S_k = 0.71):
+  //   every explained variance within 5.5e-6 relative and every component within 1 - |cos| = 1.6e-6 of the
+  //   truth, in a third of randomized's flops (s = 0: 4e-3 and 0.22, hence s). See bench/pca_fit_bench.cc
+  //   and src/aggregate/pca_krylov.cc.
   PcaSolver solver = PcaSolver::kAuto;
   // Subspace-iteration passes and oversampling. The eigenvalues of the trailing components converge like
   // (S_{k+p+1} / S_k)^(4q+2) (measured on the fixture); VLAD spectra decay slowly (fixture order 0:
@@ -134,10 +139,11 @@ struct PcaFitOptions {
   // q = 10, which reaches 1e-4 relative accuracy for S_2k / S_k down to 0.8. See bench/pca_fit_bench.cc.
   int power_iterations = 10;
   int64_t oversamples = -1;  // -1 = auto: max(10, n_components), clamped to min(n, d) - n_components
-  // Block Krylov depth q (block-krylov only; not a config key yet), clamped so that (q + 1) b <= min(n, d).
-  // 3 is exact to 6e-8 on bench_pca_fit's rank-4096 spectrum at k = 1024; full-rank 1/j spectra need 4-5.
+  // Block Krylov depth q and start iterations s (block-krylov only; not config keys yet). q is clamped so that
+  // (q + 1) b <= min(n, d); the basis' memory grows with q, the cost of a fit with s + q (see block-krylov).
   int krylov_depth = 3;
-  uint64_t seed = 42;        // randomized solver only
+  int krylov_start_iterations = 3;
+  uint64_t seed = 42;        // randomized solvers only
   int threads = 0;           // 0 = ResolveThreads default; BLAS and our own loops
   int64_t exact_max_dim = 8000;
   void Check() const;  // throws ConfigError naming the key and the value
@@ -149,9 +155,10 @@ inline constexpr int64_t kExactHardLimit = 20000;
 
 // What a fit did, for logs and benchmarks.
 struct PcaFitReport {
-  std::string solver;  // resolved solver: exact-gram | exact-covariance | randomized
+  std::string solver;  // resolved solver: exact-gram | exact-covariance | randomized | block-krylov
   int64_t oversamples = 0;
-  int power_iterations = 0;
+  int power_iterations = 0;  // block-krylov: the depth q
+  int64_t basis_dim = 0;     // block-krylov: dimension of the Krylov basis after deflation (<= (q + 1) b)
   double total_variance = 0.0;
   std::vector<std::pair<std::string, double>> stage_seconds;  // in execution order
 };

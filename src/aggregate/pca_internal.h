@@ -121,6 +121,7 @@ struct FlipTracker {
   }
   std::vector<double> best;
   std::vector<int> sign;
+  int64_t basis_dim = 0;  // block Krylov: dimension of the (deflated) Krylov basis
 };
 
 // What every solver returns: descending singular values, right singular vectors (k x d row-major, i.e.
@@ -129,6 +130,7 @@ struct Svd {
   std::vector<double> s;
   std::vector<double> vt;
   std::vector<int> sign;
+  int64_t basis_dim = 0;  // block Krylov: dimension of the (deflated) Krylov basis
 };
 
 
@@ -138,8 +140,9 @@ void CheckRank(const std::vector<double>& s, int64_t n, int64_t d);
 // `out`. Read column-major, the same call copies rows [j0, j0 + w) of a d-row matrix with n columns.
 void ColumnBlockToDouble(const float* x, int64_t n, int64_t d, int64_t j0, int64_t w, double* out, int threads);
 
-// Randomized block Krylov (pca_krylov.cc): blocks of b columns, depth q, on the centred row-major n x d x.
-Svd BlockKrylov(const float* x, int64_t n, int64_t d, int64_t k, int64_t b, int q, uint64_t seed, int threads,
-                StageTimer& timer);
+// Randomized block Krylov (pca_krylov.cc): blocks of b columns, depth q, the start block first refined by
+// start_iterations subspace iterations, on the centred row-major n x d x.
+Svd BlockKrylov(const float* x, int64_t n, int64_t d, int64_t k, int64_t b, int q, int start_iterations,
+                uint64_t seed, int threads, StageTimer& timer);
 
 }  // namespace vpr::pca_internal

@@ -1,8 +1,10 @@
 #include "aggregate/pca.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "io/hdf5.h"
@@ -303,19 +305,161 @@ TEST(Pca, BlockKrylovOnASlowlyDecayingFullRankSpectrum) {
   ExpectModelsAgree(exact, bk, k, 1e-4, 0.9999);
 }
 
-TEST(Pca, AutoStaysRandomizedAboveTheExactLimit) {
+// Columns of a seeded Gaussian n x r matrix made orthonormal (modified Gram-Schmidt twice, float64), and
+// orthogonal to the constant vector when `centred`. Column-major.
+std::vector<double> OrthonormalColumns(int64_t n, int64_t r, bool centred, uint64_t seed) {
+  GaussianStream g(seed);
+  std::vector<double> q(static_cast<size_t>(n * r));
+  for (auto& e : q) e = g.Next();
+  for (int64_t c = 0; c < r; ++c) {
+    double* col = q.data() + c * n;
+    for (int pass = 0; pass < 2; ++pass) {
+      if (centred) {
+        double mean = 0;
+        for (int64_t i = 0; i < n; ++i) mean += col[i] / static_cast<double>(n);
+        for (int64_t i = 0; i < n; ++i) col[i] -= mean;
+      }
+      for (int64_t p = 0; p < c; ++p) {
+        const double* prev = q.data() + p * n;
+        double dot = 0;
+        for (int64_t i = 0; i < n; ++i) dot += prev[i] * col[i];
+        for (int64_t i = 0; i < n; ++i) col[i] -= dot * prev[i];
+      }
+      double norm = 0;
+      for (int64_t i = 0; i < n; ++i) norm += col[i] * col[i];
+      for (int64_t i = 0; i < n; ++i) col[i] /= std::sqrt(norm);
+    }
+  }
+  return q;
+}
+
+// Row-major n x d data 0.3 + U diag(s) V^T with U (n x r, centred) and V (d x r) orthonormal, r = s.size(): the
+// centred data have exactly the singular values s and rank r (up to the float32 rounding of X), ties included.
+std::vector<float> SpectrumData(int64_t n, int64_t d, const std::vector<double>& s, uint64_t seed) {
+  const int64_t r = static_cast<int64_t>(s.size());
+  const std::vector<double> u = OrthonormalColumns(n, r, true, seed), v = OrthonormalColumns(d, r, false, seed + 1);
+  std::vector<float> x(static_cast<size_t>(n * d));
+  for (int64_t i = 0; i < n; ++i)
+    for (int64_t j = 0; j < d; ++j) {
+      double e = 0.3;
+      for (int64_t c = 0; c < r; ++c) e += u[c * n + i] * s[c] * v[c * d + j];
+      x[i * d + j] = static_cast<float>(e);
+    }
+  return x;
+}
+
+// Upper bound on the sine of the largest principal angle between the spans of the first k components of two
+// models: |(I - A A^T) B|_F (A, B: d x k, orthonormal), formed directly (k - |A^T B|_F^2 would cancel to the
+// float32 rounding of the components, ~3e-4).
+double SubspaceSinBound(const PcaModel& a, const PcaModel& b, int64_t k) {
+  const int64_t d = a.dim;
+  double ss = 0;
+  std::vector<double> r(static_cast<size_t>(d));
+  for (int64_t j = 0; j < k; ++j) {
+    const float* bj = b.components.data() + j * d;
+    for (int64_t t = 0; t < d; ++t) r[t] = bj[t];
+    for (int64_t i = 0; i < k; ++i) {
+      const float* ai = a.components.data() + i * d;
+      const double dot = Dot(ai, bj, d);
+      for (int64_t t = 0; t < d; ++t) r[t] -= dot * ai[t];
+    }
+    for (int64_t t = 0; t < d; ++t) ss += r[t] * r[t];
+  }
+  return std::sqrt(ss);
+}
+
+struct KrylovCase {
+  const char* name;
+  int64_t n, d, k;
+  std::vector<float> data;
+  int64_t oversamples = -1;
+  bool distinct = true;  // distinct singular values among the first k + 1: components comparable one by one
+};
+
+// Krylov spaces that run out of directions before (q + 1) b: exactly low rank, geometric decay below float32
+// resolution, repeated rows, repeated and zero singular values, few samples, few features. The new block then
+// lies (numerically) inside the basis and has to be deflated. Against the exact solver: explained variances
+// within 1e-5 relative, the k-dimensional subspace within sin(angle) <= 1e-5 (4.4e-6 measured), components (where the singular
+// values are distinct) within cos > 1 - 1e-6 with the same svd_flip sign; bitwise the same at 1 and 2 threads.
+TEST(Pca, BlockKrylovDeflatesExhaustedKrylovSpaces) {
+  std::vector<double> geometric(60), ties = {8, 8, 8, 4, 4, 2};
+  for (size_t j = 0; j < geometric.size(); ++j) geometric[j] = std::pow(0.7, static_cast<double>(j));
+  for (int j = 0; j < 10; ++j) ties.push_back(1);
+  for (int j = 1; j <= 10; ++j) ties.push_back(std::pow(0.5, j));
+  std::vector<float> repeated = DecayingData(40, 300, 20, 21), many_rows;
+  for (int copy = 0; copy < 10; ++copy) many_rows.insert(many_rows.end(), repeated.begin(), repeated.end());
+  std::vector<KrylovCase> cases;
+  cases.push_back({"rank 12", 300, 200, 8, SpectrumData(300, 200, std::vector<double>(geometric.begin(), geometric.begin() + 12), 31)});
+  cases.push_back({"geometric 0.7^j", 300, 200, 10, SpectrumData(300, 200, geometric, 32)});
+  cases.push_back({"ties and zeros", 400, 300, 6, SpectrumData(400, 300, ties, 33), -1, false});
+  cases.push_back({"40 rows repeated 10 times", 400, 300, 16, many_rows});
+  cases.push_back({"50 samples", 50, 400, 10, DecayingData(50, 400, 40, 34)});
+  cases.push_back({"30 features", 400, 30, 5, DecayingData(400, 30, 40, 35)});
+  cases.push_back({"rank 6 + noise, 22 oversamples", 200, 120, 4, DecayingData(200, 120, 6, 11), 22});
+  for (const KrylovCase& c : cases) {
+    SCOPED_TRACE(c.name);
+    auto fit = [&](PcaSolver solver, int threads, PcaFitReport* rep) {
+      std::vector<float> x = c.data;
+      PcaFitOptions o;
+      o.n_components = c.k;
+      o.solver = solver;
+      o.oversamples = c.oversamples;
+      o.threads = threads;
+      return FitPca(x.data(), c.n, c.d, o, rep);
+    };
+    PcaFitReport rep, rep2;
+    const PcaModel exact = fit(PcaSolver::kExact, 1, &rep);
+    const PcaModel bk = fit(PcaSolver::kBlockKrylov, 1, &rep);
+    const double sin_bound = SubspaceSinBound(exact, bk, c.k);
+    std::printf("[ %s ] block %lld, depth %d, basis %lld: subspace sin <= %.3g\n", c.name,
+                static_cast<long long>(c.k + rep.oversamples), rep.power_iterations,
+                static_cast<long long>(rep.basis_dim), sin_bound);
+    EXPECT_LE(rep.basis_dim, (rep.power_iterations + 1) * (c.k + rep.oversamples));
+    EXPECT_LE(sin_bound, 1e-5);
+    ExpectModelsAgree(exact, bk, c.distinct ? c.k : 0, 1e-5, 1 - 1e-6);
+    for (int64_t j = 0; j < c.k; ++j)
+      EXPECT_NEAR(bk.explained_variance[j], exact.explained_variance[j], 1e-5 * exact.explained_variance[j]) << j;
+    const PcaModel bk2 = fit(PcaSolver::kBlockKrylov, 2, &rep2);
+    EXPECT_EQ(rep2.basis_dim, rep.basis_dim);
+    EXPECT_EQ(bk2.components, bk.components);
+    EXPECT_EQ(bk2.explained_variance, bk.explained_variance);
+  }
+}
+
+// Fewer directions than components: refused like the exact solver does, naming the rank.
+TEST(Pca, BlockKrylovRefusesDataOfRankBelowTheComponents) {
+  const std::vector<float> data = SpectrumData(200, 100, {3, 2, 1}, 41);
+  for (PcaSolver solver : {PcaSolver::kExact, PcaSolver::kBlockKrylov}) {
+    SCOPED_TRACE(EnumName(solver));
+    std::vector<float> x = data;
+    PcaFitOptions o;
+    o.n_components = 5;
+    o.solver = solver;
+    // (block-krylov may count a float32 rounding direction: rank 3 or 4.)
+    EXPECT_THROW_WITH(FitPca(x.data(), 200, 100, o), "numerical rank", "< n_components = 5");
+  }
+}
+
+TEST(Pca, AutoChoosesBlockKrylovAboveTheExactLimit) {
   const int64_t n = 300, d = 200, k = 8;
-  std::vector<float> x = DecayingData(n, d, 40, 7);
+  const std::vector<float> data = DecayingData(n, d, 40, 7);
+  std::vector<float> x = data, y = data;
   PcaFitOptions o;
   o.n_components = k;
   o.exact_max_dim = 100;
   PcaFitReport rep;
   const PcaModel m = FitPca(x.data(), n, d, o, &rep);
-  EXPECT_EQ(rep.solver, "randomized");
+  EXPECT_EQ(rep.solver, "block-krylov");
+  EXPECT_EQ(m.solver, "block-krylov");
   EXPECT_EQ(m.ToSklearn().svd_solver, "randomized");
+  o.solver = PcaSolver::kBlockKrylov;
+  EXPECT_EQ(FitPca(y.data(), n, d, o).components, m.components);
   PcaFitOptions bad;
   bad.krylov_depth = 0;
   EXPECT_THROW_WITH(bad.Check(), "pca.krylov_depth = 0");
+  bad = PcaFitOptions{};
+  bad.krylov_start_iterations = -1;
+  EXPECT_THROW_WITH(bad.Check(), "pca.krylov_start_iterations = -1");
 }
 
 TEST(Pca, RandomizedOnLowRankDataFallsBackToHouseholder) {
@@ -453,8 +597,9 @@ TEST_P(PcaFixture, TransformMatchesReference) {
 TEST_P(PcaFixture, FitMatchesSklearnArpack) {
   const Fixture fx = LoadFixture(GetParam());
   const int64_t k = fx.sk.n_components;
-  // (block-krylov is not run here: it fails on order 3, see PcaFitOptions.) The randomized solver is given 4k oversamples: order 0's spectrum is flat (S_64 / S_32 = 0.81, S_160 / S_32
-  // = 0.56) and the projection is sensitive to component errors far below what |cos| shows.
+  // (block-krylov: BlockKrylovFitMatchesSklearnArpack.) The randomized solver is given 4k oversamples: order 0's
+  // spectrum is flat (S_64 / S_32 = 0.81, S_160 / S_32 = 0.56) and the projection is sensitive to component
+  // errors far below what |cos| shows.
   for (const char* solver : {"auto", "randomized"}) {
     SCOPED_TRACE(solver);
     std::vector<float> x = fx.db;
@@ -480,6 +625,53 @@ TEST_P(PcaFixture, FitMatchesSklearnArpack) {
                 GetParam(), rep.solver.c_str(), MaxAbsDiff(m.mean, fx.sk.mean), max_ev_rel, min_cos, dproj);
     ExpectModelsAgree(fx.sk, m, k, 1e-4, 0.9999);
     EXPECT_LT(dproj, 1e-4);
+  }
+}
+
+// block-krylov forced on the fixture's PCA inputs. With 4k oversamples at depth 3 the basis is clamped to
+// (3 + 1) x 133 = 532 columns, the whole range of the centred 533-row data (order 3's repeated rows leave about 115
+// directions), so later blocks lie mostly inside the earlier ones: the deflation case that a Cholesky QR basis
+// got wrong (max |Q_i^T Q_j| 0.2-1 on orders 0-2, a failed factorisation on order 3). The default 10
+// oversamples (b = 42) need depth 5 on order 0's flat spectrum for the 1e-4 bound on db_proj_l2 (depth 3:
+// 1.6e-3, variances within 6.7e-6; the randomized solver's own default misses it too: 0.017). Same bounds
+// as the exact and randomized solvers above, and bitwise the same at 1 and 2 threads.
+TEST_P(PcaFixture, BlockKrylovFitMatchesSklearnArpack) {
+  const Fixture fx = LoadFixture(GetParam());
+  const int64_t k = fx.sk.n_components;
+  for (const auto& [oversamples, depth] : {std::pair<int64_t, int>{4 * k, 3}, std::pair<int64_t, int>{-1, 5}}) {
+    SCOPED_TRACE(oversamples);
+    auto fit = [&](int threads, PcaFitReport* rep) {
+      std::vector<float> x = fx.db;
+      PcaFitOptions o;
+      o.n_components = k;
+      o.solver = PcaSolver::kBlockKrylov;
+      o.oversamples = oversamples;
+      o.krylov_depth = depth;
+      o.threads = threads;
+      return FitPca(x.data(), fx.n_db, fx.dim, o, rep);
+    };
+    PcaFitReport rep, rep2;
+    const PcaModel m = fit(1, &rep);
+    EXPECT_EQ(rep.solver, "block-krylov");
+    double max_ev_rel = 0, min_cos = 1;
+    for (int64_t c = 0; c < k; ++c) {
+      max_ev_rel = std::max(max_ev_rel, std::abs(m.explained_variance[c] / fx.sk.explained_variance[c] - 1.0));
+      min_cos = std::min(min_cos, Dot(m.components.data() + c * fx.dim, fx.sk.components.data() + c * fx.dim, fx.dim));
+    }
+    std::vector<float> p(fx.n_db * k);
+    PcaTransform(m, fx.db.data(), fx.n_db, p.data(), PcaPrecision::kFloat64, true);
+    const double dproj = MaxAbsDiff(p, fx.db_proj_l2);
+    std::printf("[ pca o%d block-krylov, block %lld, depth %d, basis %lld ] fit vs sklearn: max rel d ev %.3g, min "
+                "signed cos %.9f, max|d db_proj_l2| %.3g\n",
+                GetParam(), static_cast<long long>(k + rep.oversamples), rep.power_iterations,
+                static_cast<long long>(rep.basis_dim),
+                max_ev_rel, min_cos, dproj);
+    ExpectModelsAgree(fx.sk, m, k, 1e-4, 0.9999);
+    EXPECT_LT(dproj, 1e-4);
+    const PcaModel m2 = fit(2, &rep2);
+    EXPECT_EQ(rep2.basis_dim, rep.basis_dim);
+    EXPECT_EQ(m2.components, m.components);
+    EXPECT_EQ(m2.explained_variance, m.explained_variance);
   }
 }
 

@@ -313,7 +313,7 @@ std::vector<ConfigField> BuildFields() {
                     Spec().Flags("w", "nw").Applies(pca_on)));
   f.push_back(Field("pca.model", "pca", "a scikit-learn PCA pickle to apply (relative to the dataset root); empty = fit on the database",
                     VPR_REF(pca.model), Spec().Empty("fit").Applies(pca_on)));
-  f.push_back(Field("pca.seed", "pca", "seed of the database segment sampling (SPEC 1.4) and of the randomized solver",
+  f.push_back(Field("pca.seed", "pca", "seed of the database segment sampling (SPEC 1.4) and of the randomized solvers",
                     VPR_REF(pca.fit.seed), Spec().Prefix("s").Applies(PcaFits)));
   f.push_back(Field("pca.max_samples", "pca", "per image int(S * min(1, max_samples / total)) segments, stop once reached",
                     VPR_REF(pca.max_samples), Spec().Prefix("m").Applies(PcaFits)));
@@ -321,9 +321,9 @@ std::vector<ConfigField> BuildFields() {
                     Spec().Applies(PcaFits)));
   f.push_back(Field("pca.power_iterations", "pca", "randomized solver: subspace-iteration passes", VPR_REF(pca.fit.power_iterations),
                     Spec().Prefix("q").Applies(PcaFits)));
-  f.push_back(Field("pca.oversamples", "pca", "randomized solver: extra columns, -1 = max(10, components)",
+  f.push_back(Field("pca.oversamples", "pca", "randomized / block-krylov solvers: extra columns, -1 = max(10, components) / 10",
                     VPR_REF(pca.fit.oversamples), Spec().Prefix("o").Applies(PcaFits)));
-  f.push_back(Field("pca.exact_max_dim", "pca", "auto solver: exact when min(samples, dim) <= this, else randomized",
+  f.push_back(Field("pca.exact_max_dim", "pca", "auto solver: exact when min(samples, dim) <= this, else block-krylov",
                     VPR_REF(pca.fit.exact_max_dim), Spec().Prefix("x").Applies(PcaFits)));
   f.push_back(Field("pca.precision", "pca", "transform arithmetic: float64 (the reference's, exact parity) or float32 (about 2x faster)",
                     VPR_REF(pca.precision), Spec().Applies(pca_on)));

@@ -990,11 +990,20 @@ MemoryEstimate EstimateMemory(const Run& r) {
     const int64_t n = std::min(db, r.cfg.pca.max_samples), k = r.cfg.pca.fit.n_components;
     add(kFit, fmt::format("training matrix {} x {} float32", Count(n), Count(raw_dim)), 4.0 * n * raw_dim);
     const int64_t small = std::min(n, raw_dim);
-    if (small <= r.cfg.pca.fit.exact_max_dim && r.cfg.pca.fit.solver != PcaSolver::kRandomized)
+    const PcaFitOptions& fo = r.cfg.pca.fit;
+    const bool exact = fo.solver == PcaSolver::kExact || fo.solver == PcaSolver::kExactGram ||
+                       fo.solver == PcaSolver::kExactCovariance ||
+                       (fo.solver == PcaSolver::kAuto && small <= fo.exact_max_dim);
+    if (exact) {
       add(kFit, fmt::format("exact solver {} x {} float64 (x2)", Count(small), Count(small)), 16.0 * small * small);
-    else
+    } else if (fo.solver == PcaSolver::kRandomized) {
       add(kFit, fmt::format("randomized solver ({} + {}) x {} float64 (x2)", Count(n), Count(raw_dim), Count(2 * k)),
           16.0 * (n + raw_dim) * 2 * k);
+    } else {  // block-krylov (auto at scale): its float32 basis Q and B^T = X^T Q, (q + 1) b columns each
+      const int64_t cols = (fo.krylov_depth + 1) * (k + (fo.oversamples >= 0 ? fo.oversamples : 10));
+      add(kFit, fmt::format("block-Krylov basis ({} + {}) x {} float32", Count(n), Count(raw_dim), Count(cols)),
+          4.0 * (n + raw_dim) * cols);
+    }
     add(kFit, fmt::format("components {} x {} float64", Count(k), Count(raw_dim)), 8.0 * k * raw_dim);
   }
   const int64_t window = static_cast<int64_t>(r.threads + 1) * static_cast<int64_t>(kGroup);

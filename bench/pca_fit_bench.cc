@@ -263,11 +263,13 @@ double MeasureSgemmGflops(int threads, double seconds) {
   return 2.0 * m * nn * kk * threads * reps / Seconds(t0) / 1e9;
 }
 
-// Floating-point work of a fit stage's products with X (2 n d flops per column), 0 for other stages.
+// Floating-point work of a fit stage's products with X (2 n d flops per column), 0 for other stages. Block
+// Krylov blocks are counted at the full width b (deflation may leave them narrower).
 double StageGflop(const std::string& stage, const vpr::PcaFitReport& rep, int64_t n, int64_t d, int64_t k) {
   const double col = 2.0 * static_cast<double>(n) * static_cast<double>(d) / 1e9;
   const double b = static_cast<double>(k + rep.oversamples);
-  if (stage.rfind("power iteration", 0) == 0 || stage.rfind("krylov block ", 0) == 0) {
+  if (stage.rfind("power iteration", 0) == 0 || stage.rfind("krylov block ", 0) == 0 ||
+      stage.rfind("start iteration", 0) == 0) {
     if (stage == "krylov block 0" || stage == "range pass 0") return col * b;
     return 2 * col * b;
   }
@@ -349,10 +351,10 @@ int main(int argc, char** argv) {
     const double cpu0 = CpuSeconds();
     models.push_back(vpr::FitPca(x.get(), n, d, o, &rep));
     const double fit_s = Seconds(t0), fit_cpu = CpuSeconds() - cpu0;
-    std::printf("[%s] fit (%s, oversamples %lld, power iterations %d) took %.1f s wall, %.1f s CPU; peak RSS during "
-                "the fit %.2f GiB%s\n",
+    std::printf("[%s] fit (%s, oversamples %lld, power iterations / depth %d, Krylov basis %lld) took %.1f s wall, "
+                "%.1f s CPU; peak RSS during the fit %.2f GiB%s\n",
                 solvers[si].c_str(), rep.solver.c_str(), static_cast<long long>(rep.oversamples),
-                rep.power_iterations, fit_s, fit_cpu, StatusGiB("VmHWM:"),
+                rep.power_iterations, static_cast<long long>(rep.basis_dim), fit_s, fit_cpu, StatusGiB("VmHWM:"),
                 reset ? "" : " (peak reset unsupported: whole run)");
     double products_gflop = 0, products_s = 0;
     for (const auto& [stage, sec] : rep.stage_seconds) {

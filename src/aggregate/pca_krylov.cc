@@ -141,6 +141,7 @@ Svd BlockKrylov(const float* x, int64_t n, int64_t d, int64_t k, int64_t b, int 
   // widths: block i spans basis (and B^T) columns [begin, m).
   DetGemm(CblasTrans, CblasNoTrans, n, b, d, 1.0f, x, d, bt.data(), d, 0.0f, basis.data(), n, threads);
   int64_t begin = 0, m = OrthonormalizeBlock(nullptr, n, 0, basis.data(), b, threads);
+  timer.Done("krylov block 0");
   // Subspace iteration on the start block before the Krylov blocks: raises the polynomial degree of the space
   // (2 (s + q) + 1) without widening the basis, which is what full-size memory limits. Z only needs a
   // well-conditioned basis of its span (one SVQB); Y is the next block 0, orthonormalised in full.
@@ -152,7 +153,6 @@ Svd BlockKrylov(const float* x, int64_t n, int64_t d, int64_t k, int64_t b, int 
     timer.Done(fmt::format("start iteration {}", it));
   }
   LogDebug("PCA block Krylov: block 0 keeps {} of {} directions", m, b);
-  timer.Done("krylov block 0");
   for (int i = 1; i <= q && m > begin; ++i) {
     const int64_t w = m - begin;
     float* z = bt.data() + begin * d;  // Z_i = X^T Q_{i-1}: also B^T's columns of block i - 1

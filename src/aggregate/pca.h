@@ -129,7 +129,7 @@ struct PcaFitOptions {
   //   reads X 2 (s + q + 1) b columns' worth (randomized: 2 (q + 1) (k + p)), holds the float32 basis
   //   (n x (q+1) b) and B^T = X^T Q (d x (q+1) b) and nothing else of that size. Defaults (s = 3, q = 3,
   //   p = 10) on a full-rank spectrum with eigenvalues ~ 1/j (n = 8000, d = 8192, k = 512, S_2k / S_k = 0.71):
-  //   every explained variance within 5.5e-6 relative and every component within 1 - |cos| = 1.6e-6 of the
+  //   every explained variance within 5.7e-6 relative and every component within 1 - |cos| = 1.7e-6 of the
   //   truth, in a third of randomized's flops (s = 0: 4e-3 and 0.22, hence s). See bench/pca_fit_bench.cc
   //   and src/aggregate/pca_krylov.cc.
   PcaSolver solver = PcaSolver::kAuto;

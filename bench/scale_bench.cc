@@ -283,44 +283,54 @@ double PipelineThroughput(const World& w, const vpr::ImageDescriber& d, int thre
 
 namespace {
 
-// Randomized PCA fit (the pipeline's solver and defaults): flops of its products at n x d -> k.
+// The PCA fit at scale: block Krylov, what the pipeline's `auto` picks above exact_max_dim (pca.h). Flops of
+// its products at n x d -> k with blocks of b columns, s start iterations and depth q: X W, 2 per start
+// iteration and per Krylov block, B = Q^T X (sgemm); projecting each new block out of the basis twice (sgemm);
+// the SVQB Grams, the Rayleigh-Ritz Gram and the components (float64).
 struct FitCost {
-  double gemm = 0, qr = 0, passes = 0;  // sgemm flops, float64 flops, bytes of memory passes
+  double gemm = 0, f64 = 0, passes = 0;  // sgemm flops, float64 flops, bytes of memory passes
 };
-FitCost RandomizedFitCost(double n, double d, double k, int q) {
-  const double l = 2 * k;
+FitCost BlockKrylovFitCost(double n, double d, double k, double b, int s, int q) {
+  const double m = b * (q + 1);
   FitCost c;
-  c.gemm = (2.0 * q + 2) * 2 * n * d * l;
-  c.qr = (q + 1.0) * 4 * n * l * l + q * 4 * d * l * l + 4 * d * l * l + 2 * d * l * k;
+  c.gemm = 2 * n * d * b * (2 + 2.0 * s + 2.0 * q) + 4 * n * b * b * q * (q + 1);
+  c.f64 = 2 * (1.0 + s + 2.0 * q) * n * b * b + d * m * m + 2 * d * m * k + 2 * n * m * k;
   c.passes = 3 * n * d * 4;  // mean, centring (read + write)
   return c;
 }
 double FitBound(const FitCost& c, const Rates& r) {
-  return c.gemm / (r.sgemm * 1e9) + c.qr / (r.dgemm * 1e9) + c.passes / (r.memcpy_gbs * 1e9);
+  return c.gemm / (r.sgemm * 1e9) + c.f64 / (r.dgemm * 1e9) + c.passes / (r.memcpy_gbs * 1e9);
 }
 
 // A reduced fit measured, the full one (50,000 x 49,152 -> 1,024) projected at the same ratio to its bound.
+// The reduced shape keeps (q + 1) b well below min(n, d), as at full size, so no block is deflated away.
 double MeasureFit(int64_t n, int64_t d, int64_t k, const Rates& r) {
-  Say("PCA fit %lld x %lld -> %lld (randomized, q = 10)", (long long)n, (long long)d, (long long)k);
+  vpr::PcaFitOptions o;
+  o.n_components = k;
+  o.solver = vpr::PcaSolver::kBlockKrylov;
+  o.threads = r.threads;
+  const int64_t b = k + 10;  // auto oversamples of block-krylov
+  Say("PCA fit %lld x %lld -> %lld (block-krylov, b = %lld, s = %d, q = %d)", (long long)n, (long long)d,
+      (long long)k, (long long)b, o.krylov_start_iterations, o.krylov_depth);
   std::vector<float> x(size_t(n) * d);
   vpr::ParallelFor(size_t(n), r.threads, [&](size_t i, int) {
     vpr::GaussianStream g(vpr::DeriveSeed(11, i));
     for (int64_t j = 0; j < d; ++j) x[i * d + j] = float(g.Next() / (1.0 + 0.01 * double(j)));  // decaying spectrum
   });
-  vpr::PcaFitOptions o;
-  o.n_components = k;
-  o.solver = vpr::PcaSolver::kRandomized;
-  o.threads = r.threads;
+  vpr::PcaFitReport rep;
   const auto t = Clock::now();
-  vpr::FitPca(x.data(), n, d, o);
-  const double s = Since(t);
-  const double bound = FitBound(RandomizedFitCost(double(n), double(d), double(k), o.power_iterations), r);
-  AddRow("PCA fit " + std::to_string(n) + " x " + std::to_string(d) + " -> " + std::to_string(k), s, bound, "s",
-         "sgemm products + dgemm QR + memory passes");
-  const double full_bound = FitBound(RandomizedFitCost(kFitSamples, kFitDim, kComponents, o.power_iterations), r);
-  AddRow("PCA fit 50,000 x 49,152 -> 1,024 (projected)", s / bound * full_bound, full_bound, "s",
+  vpr::FitPca(x.data(), n, d, o, &rep);
+  const double sec = Since(t);
+  const auto cost = [&](double nn, double dd, double kk) {
+    return BlockKrylovFitCost(nn, dd, kk, double(kk + 10), o.krylov_start_iterations, o.krylov_depth);
+  };
+  const double bound = FitBound(cost(double(n), double(d), double(k)), r);
+  AddRow("PCA fit " + std::to_string(n) + " x " + std::to_string(d) + " -> " + std::to_string(k), sec, bound, "s",
+         rep.solver + ": sgemm products + dgemm Grams + memory passes");
+  const double full_bound = FitBound(cost(kFitSamples, kFitDim, kComponents), r);
+  AddRow("PCA fit 50,000 x 49,152 -> 1,024 (projected)", sec / bound * full_bound, full_bound, "s",
          "same model at full size, same ratio");
-  return s / bound * full_bound;
+  return sec / bound * full_bound;
 }
 
 // Descriptors like whitened, L2-normalised SegVLAD ones: places of 400 consecutive segments (a Pitts30K
@@ -556,7 +566,7 @@ int main(int argc, char** argv) {
   // Rates again right before each of the last stages (the machine is shared; they drift during a run).
   const Rates fit_rates = MeasureRates(threads);
   const double fit_s =
-      quick ? MeasureFit(1024, 8192, 128, fit_rates) : MeasureFit(4096, int64_t(kFitDim), kComponents, fit_rates);
+      quick ? MeasureFit(2048, 8192, 128, fit_rates) : MeasureFit(8192, int64_t(kFitDim), kComponents, fit_rates);
   // Each approximate index measured on the sample, projected as the spec it stands for at full size (the
   // same fraction of inverted lists probed; IndexWork accounts for the longer lists); at full size measured
   // as itself.

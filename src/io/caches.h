@@ -41,9 +41,15 @@ class MaskCache {
   size_t CountMasks(const std::string& image) const;
   // Throws naming the file, the HDF5 path and the image for a missing group, a non-2-D mask, masks of
   // different sizes, or (when expected_h/w > 0) a size other than the configured SAM size.
+  // Reads only the `segmentation` datasets (and, with meta, the record fields); contiguous masks are copied
+  // with pread(2) after the HDF5 lock is released.
   ImageMasks Read(const std::string& image, bool with_meta = false, int expected_h = 0, int expected_w = 0) const;
 
  private:
+  // Mask s must be 2-D and of the size of the first mask (or of expected_h x expected_w when given).
+  void CheckMaskShape(const h5::DatasetInfo& info, const std::string& p, size_t s, ImageMasks& out, int expected_h,
+                      int expected_w) const;
+  MaskMeta ReadMeta(const std::string& mask_group) const;
   h5::File file_;
 };
 
@@ -65,9 +71,15 @@ class FeatureCache {
   // Reads and transposes to patch-major. Throws for a missing image, a shape other than [1, D, h, w], a grid
   // other than expected_h x expected_w or a D other than expected_dim (when > 0), and NaN/Inf values (naming
   // the image, the patch and the channel).
+  // Unfiltered native float32 values are copied with pread(2) after the HDF5 lock is released: chunk by chunk
+  // straight into patch-major order, or contiguous and then transposed.
   FeatureGrid Read(const std::string& image, int expected_h = 0, int expected_w = 0, int expected_dim = 0) const;
 
  private:
+  // Opens the image's feature dataset after checking it exists and is float [1, D, h, w] (named errors).
+  h5::Id OpenChecked(const std::string& image, h5::DatasetInfo* info) const;
+  void ReadChunks(const h5::RawLayout& raw, const std::string& dataset_path, FeatureGrid& g) const;
+  [[noreturn]] void ThrowNonFinite(const FeatureGrid& g) const;
   std::string dataset_name_;
   h5::File file_;
 };

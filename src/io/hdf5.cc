@@ -1,6 +1,11 @@
 #include "io/hdf5.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <functional>
@@ -62,7 +67,38 @@ TypeClass ClassOf(hid_t type) {
   }
 }
 
+// Addresses libhdf5 reports are file offsets only without a user block (they are relative to it) and with the
+// default sec2 driver (one plain file).
+bool RawOffsetsArePreadOffsets(hid_t fid) {
+  Id fcpl(H5Fget_create_plist(fid), H5Pclose), fapl(H5Fget_access_plist(fid), H5Pclose);
+  hsize_t userblock = 1;
+  const bool ok = fcpl.valid() && fapl.valid() && H5Pget_userblock(fcpl.get(), &userblock) >= 0 && userblock == 0 &&
+                  H5Pget_driver(fapl.get()) == H5FD_SEC2;
+  H5Eclear2(H5E_DEFAULT);
+  return ok;
+}
+
 }  // namespace
+
+RawFile::RawFile(const fs::path& path) {
+  fd_ = open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  struct stat st {};
+  if (fd_ >= 0 && fstat(fd_, &st) == 0) size_ = static_cast<uint64_t>(st.st_size);
+}
+
+RawFile& RawFile::operator=(RawFile&& o) noexcept {
+  if (this != &o) {
+    if (fd_ >= 0) close(fd_);
+    fd_ = o.fd_;
+    size_ = o.size_;
+    o.fd_ = -1;
+  }
+  return *this;
+}
+
+RawFile::~RawFile() {
+  if (fd_ >= 0) close(fd_);
+}
 
 std::recursive_mutex& Lock() {
   static std::recursive_mutex m;
@@ -141,6 +177,8 @@ File File::OpenRead(const fs::path& path) {
   File f;
   f.path_ = path;
   f.file_ = Id(fid, H5Fclose);
+  f.raw_ = RawFile(path);
+  f.raw_ok_ = f.raw_.fd() >= 0 && RawOffsetsArePreadOffsets(fid);
   return f;
 }
 
@@ -199,9 +237,11 @@ herr_t ListCallback(hid_t, const char* name, const H5L_info_t*, void* data) {
 
 std::vector<std::string> File::List(const std::string& group_path) const {
   std::lock_guard<std::recursive_mutex> lock(Lock());
-  if (group_path != "/" && !Exists(group_path)) Fail("group not found", group_path);
-  Id g(H5Gopen2(file_.get(), group_path.c_str(), H5P_DEFAULT), H5Gclose);
-  if (!g.valid()) Fail("not a group", group_path);
+  return List(OpenGroup(group_path), group_path);
+}
+
+std::vector<std::string> File::List(const Id& g, const std::string& group_path) const {
+  std::lock_guard<std::recursive_mutex> lock(Lock());
   std::vector<std::string> names;
   hsize_t idx = 0;
   if (H5Literate(g.get(), H5_INDEX_NAME, H5_ITER_NATIVE, &idx, ListCallback, &names) < 0)
@@ -265,7 +305,11 @@ Id File::OpenDataset(const std::string& dataset_path) const {
 
 DatasetInfo File::Info(const std::string& dataset_path) const {
   std::lock_guard<std::recursive_mutex> lock(Lock());
-  Id d = OpenDataset(dataset_path);
+  return Info(OpenDataset(dataset_path), dataset_path);
+}
+
+DatasetInfo File::Info(const Id& d, const std::string& dataset_path) const {
+  std::lock_guard<std::recursive_mutex> lock(Lock());
   Id space(H5Dget_space(d.get()), H5Sclose);
   Id type(H5Dget_type(d.get()), H5Tclose);
   if (!space.valid() || !type.valid()) Fail("cannot read the shape/type of", dataset_path);
@@ -284,6 +328,114 @@ DatasetInfo File::Info(const std::string& dataset_path) const {
   info.stored_bytes = H5Dget_storage_size(d.get());
   CheckDeclaredShape(info, dataset_path, path_);
   return info;
+}
+
+Id File::OpenGroup(const std::string& group_path) const {
+  std::lock_guard<std::recursive_mutex> lock(Lock());
+  if (group_path != "/" && !Exists(group_path)) Fail("group not found", group_path);
+  Id g(H5Gopen2(file_.get(), group_path.c_str(), H5P_DEFAULT), H5Gclose);
+  if (!g.valid()) Fail("not a group", group_path);
+  return g;
+}
+
+Id File::OpenDatasetIn(const Id& location, const std::string& relative, const std::string& full_path) const {
+  std::lock_guard<std::recursive_mutex> lock(Lock());
+  Id d(H5Dopen2(location.get(), relative.c_str(), H5P_DEFAULT), H5Dclose);
+  if (d.valid()) return d;
+  H5Eclear2(H5E_DEFAULT);
+  return OpenDataset(full_path);  // the path-based open names what is missing
+}
+
+namespace {
+// Chunk offsets in row-major order of the chunk grid; empty when a chunk is unallocated, filtered or not of
+// the full chunk size (then H5Dread handles it).
+std::vector<uint64_t> ChunkOffsets(hid_t d, const std::vector<int64_t>& dims, const std::vector<int64_t>& chunk,
+                                   uint64_t chunk_bytes) {
+  const size_t rank = dims.size();
+  std::vector<hsize_t> at(rank, 0);
+  std::vector<uint64_t> offsets;
+  for (;;) {
+    unsigned filter_mask = 0;
+    haddr_t addr = HADDR_UNDEF;
+    hsize_t size = 0;
+    if (H5Dget_chunk_info_by_coord(d, at.data(), &filter_mask, &addr, &size) < 0 || addr == HADDR_UNDEF ||
+        size != chunk_bytes || filter_mask != 0) {
+      H5Eclear2(H5E_DEFAULT);
+      return {};
+    }
+    offsets.push_back(addr);
+    size_t k = rank;
+    while (k > 0) {
+      --k;
+      at[k] += static_cast<hsize_t>(chunk[k]);
+      if (at[k] < static_cast<hsize_t>(dims[k])) break;
+      at[k] = 0;
+      if (k == 0) return offsets;
+    }
+  }
+}
+}  // namespace
+
+RawLayout File::Locate(const Id& d, const DatasetInfo& info) const {
+  std::lock_guard<std::recursive_mutex> lock(Lock());
+  RawLayout raw;
+  const int64_t n = info.num_elements();
+  if (!raw_ok_ || info.filtered || n <= 0 || info.dims.empty()) return raw;
+  Id plist(H5Dget_create_plist(d.get()), H5Pclose);
+  if (!plist.valid() || H5Pget_external_count(plist.get()) != 0) {
+    H5Eclear2(H5E_DEFAULT);
+    return raw;
+  }
+  const H5D_layout_t layout = H5Pget_layout(plist.get());
+  if (layout == H5D_CONTIGUOUS) {
+    const haddr_t addr = H5Dget_offset(d.get());
+    H5Eclear2(H5E_DEFAULT);
+    if (addr == HADDR_UNDEF) return raw;  // never written: H5Dread gives the fill value
+    raw.piece_bytes = static_cast<uint64_t>(n) * info.type_size;
+    raw.offsets.push_back(addr);
+  } else if (layout == H5D_CHUNKED) {
+    std::vector<hsize_t> c(info.dims.size());
+    if (H5Pget_chunk(plist.get(), static_cast<int>(c.size()), c.data()) != static_cast<int>(c.size())) {
+      H5Eclear2(H5E_DEFAULT);
+      return raw;
+    }
+    raw.chunk.assign(c.begin(), c.end());
+    raw.piece_bytes = info.type_size;
+    for (int64_t x : raw.chunk) raw.piece_bytes *= static_cast<uint64_t>(x);
+    raw.offsets = ChunkOffsets(d.get(), info.dims, raw.chunk, raw.piece_bytes);
+  }
+  return raw;
+}
+
+bool File::StoredAs(const Id& d, hid_t mem_type) const {
+  std::lock_guard<std::recursive_mutex> lock(Lock());
+  Id type(H5Dget_type(d.get()), H5Tclose);
+  const bool same = type.valid() && H5Tequal(type.get(), mem_type) > 0;
+  H5Eclear2(H5E_DEFAULT);
+  return same;
+}
+
+void File::ReadRaw(uint64_t offset, uint64_t bytes, void* out, const std::string& dataset_path) const {
+  uint64_t end = 0;
+  if (__builtin_add_overflow(offset, bytes, &end) || end > raw_.size())
+    ThrowInput("cannot read dataset '{}' in '{}': its {} bytes at offset {} lie beyond the end of the file ({} "
+               "bytes): truncated or corrupt file", dataset_path, path_.string(), bytes, offset, raw_.size());
+  auto* dst = static_cast<char*>(out);
+  for (uint64_t done = 0; done < bytes;) {
+    const ssize_t got = pread(raw_.fd(), dst + done, bytes - done, static_cast<off_t>(offset + done));
+    if (got < 0 && errno == EINTR) continue;
+    if (got <= 0)
+      ThrowInput("cannot read dataset '{}' in '{}': {} bytes at offset {}: {}", dataset_path, path_.string(), bytes,
+                 offset, got < 0 ? std::strerror(errno) : "unexpected end of file");
+    done += static_cast<uint64_t>(got);
+  }
+}
+
+void BoolsFromRaw(uint8_t* v, size_t n, const DatasetInfo& info) {
+  if (info.type_class == TypeClass::kInteger && info.is_signed)
+    for (size_t i = 0; i < n; ++i) v[i] = static_cast<int8_t>(v[i]) > 0;
+  else
+    for (size_t i = 0; i < n; ++i) v[i] = v[i] != 0;
 }
 
 namespace {
@@ -318,10 +470,14 @@ std::vector<int64_t> File::ReadInt64s(const std::string& p, DatasetInfo* info) c
 
 void File::ReadFloatsInto(const std::string& p, float* out) const {
   std::lock_guard<std::recursive_mutex> lock(Lock());
-  const DatasetInfo info = Info(p);
+  const Id d = OpenDataset(p);
+  ReadFloatsInto(d, p, out, Info(d, p));
+}
+
+void File::ReadFloatsInto(const Id& d, const std::string& p, float* out, const DatasetInfo& info) const {
+  std::lock_guard<std::recursive_mutex> lock(Lock());
   if (info.type_class != TypeClass::kFloat && info.type_class != TypeClass::kInteger)
     ThrowInput("dataset '{}' in '{}' is {}, expected float32", p, path_.string(), info.Describe());
-  Id d = OpenDataset(p);
   if (H5Dread(d.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, out) < 0)
     ThrowInput("cannot read dataset '{}' in '{}' ({}): truncated or corrupt file (HDF5: {})", p, path_.string(),
                info.Describe(), LastHdf5Error());
@@ -329,7 +485,11 @@ void File::ReadFloatsInto(const std::string& p, float* out) const {
 
 void File::ReadBoolsInto(const std::string& p, uint8_t* out, const DatasetInfo& info) const {
   std::lock_guard<std::recursive_mutex> lock(Lock());
-  Id d = OpenDataset(p);
+  ReadBoolsInto(OpenDataset(p), p, out, info);
+}
+
+void File::ReadBoolsInto(const Id& d, const std::string& p, uint8_t* out, const DatasetInfo& info) const {
+  std::lock_guard<std::recursive_mutex> lock(Lock());
   Id mem;
   if (info.type_class == TypeClass::kEnum && info.type_size == 1) {
     // Enum-to-integer conversion does not exist in HDF5: read with the file's own (1-byte) enum type.

@@ -48,6 +48,35 @@ struct DatasetInfo {
   std::string Describe() const;  // e.g. "float32 [1, 1536, 34, 45]"
 };
 
+// Where a dataset's values lie in the file when its bytes are its values and can be copied without libhdf5
+// (File::ReadRaw, outside the lock): contiguous or chunked storage without filters, not compact, external or
+// virtual, every chunk allocated, in a file without a user block. Otherwise `offsets` is empty and the values
+// are read through H5Dread.
+struct RawLayout {
+  std::vector<int64_t> chunk;     // chunk shape in elements; empty: contiguous (one piece)
+  uint64_t piece_bytes = 0;       // bytes of each piece (of the whole dataset when contiguous)
+  std::vector<uint64_t> offsets;  // file offset of each piece; chunks in row-major order of the chunk grid
+  bool usable() const { return !offsets.empty(); }
+};
+
+// A descriptor of the file opened next to libhdf5's, for pread(2) of raw extents (thread-safe, no lock).
+class RawFile {
+ public:
+  RawFile() = default;
+  explicit RawFile(const fs::path& path);
+  RawFile(const RawFile&) = delete;
+  RawFile& operator=(const RawFile&) = delete;
+  RawFile(RawFile&& o) noexcept : fd_(o.fd_), size_(o.size_) { o.fd_ = -1; }
+  RawFile& operator=(RawFile&& o) noexcept;
+  ~RawFile();
+  int fd() const { return fd_; }
+  uint64_t size() const { return size_; }
+
+ private:
+  int fd_ = -1;
+  uint64_t size_ = 0;
+};
+
 class File {
  public:
   static File OpenRead(const fs::path& path);
@@ -79,6 +108,23 @@ class File {
   void ReadFloatsInto(const std::string& dataset_path, float* out) const;
   void ReadBoolsInto(const std::string& dataset_path, uint8_t* out, const DatasetInfo& info) const;
 
+  // For readers of many datasets: open a group or dataset once and work on the open id, so that no call walks
+  // the path from the root again. Errors are those of the path-based calls (they name the full path).
+  Id OpenGroup(const std::string& group_path) const;
+  std::vector<std::string> List(const Id& group, const std::string& group_path) const;
+  // Opens `relative` under `location` (an open group); `full_path` names it in errors.
+  Id OpenDatasetIn(const Id& location, const std::string& relative, const std::string& full_path) const;
+  DatasetInfo Info(const Id& dataset, const std::string& dataset_path) const;
+  // The raw layout of an open dataset (RawLayout::usable() false when it must go through H5Dread).
+  RawLayout Locate(const Id& dataset, const DatasetInfo& info) const;
+  // The file's element type equals `mem_type` (then the raw bytes are the values, no conversion).
+  bool StoredAs(const Id& dataset, hid_t mem_type) const;
+  void ReadFloatsInto(const Id& dataset, const std::string& dataset_path, float* out, const DatasetInfo& info) const;
+  void ReadBoolsInto(const Id& dataset, const std::string& dataset_path, uint8_t* out, const DatasetInfo& info) const;
+  // Copies `bytes` at file offset `offset` (from Locate) with pread(2); needs no lock. Throws InputError naming
+  // the dataset when the extent lies beyond the end of the file or the read fails.
+  void ReadRaw(uint64_t offset, uint64_t bytes, void* out, const std::string& dataset_path) const;
+
   bool HasAttribute(const std::string& obj_path, const std::string& name) const;
   std::string ReadStringAttribute(const std::string& obj_path, const std::string& name) const;
   double ReadDoubleAttribute(const std::string& obj_path, const std::string& name) const;
@@ -97,12 +143,19 @@ class File {
   void WriteIntAttribute(const std::string& obj_path, const std::string& name, int64_t value);
   void WriteDoubleAttribute(const std::string& obj_path, const std::string& name, double value);
 
+  Id OpenDataset(const std::string& dataset_path) const;  // throws naming a missing path or a non-dataset
+
  private:
-  Id OpenDataset(const std::string& dataset_path) const;
   [[noreturn]] void Fail(const std::string& what, const std::string& obj_path) const;
   fs::path path_;
   Id file_;
+  RawFile raw_;          // for ReadRaw
+  bool raw_ok_ = false;  // file offsets from libhdf5 are pread offsets (no user block, the sec2 driver)
 };
+
+// Raw 1-byte mask values (File::ReadRaw) to 0/1 exactly as ReadBoolsInto's H5Dread path gives them: a signed
+// integer type converts negative values to 0 (HDF5's clipping to uint8), everything else is nonzero -> 1.
+void BoolsFromRaw(uint8_t* values, size_t n, const DatasetInfo& info);
 
 // Throws InputError naming the file and the dataset when `info`'s element count or byte size overflows, or
 // when its data needs more bytes than are stored: contiguous and unfiltered data at least the declared size,

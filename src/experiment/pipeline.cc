@@ -28,6 +28,7 @@
 #include "util/error.h"
 #include "util/fs.h"
 #include "util/log.h"
+#include "util/prefetch.h"
 #include "util/progress.h"
 #include "util/strings.h"
 #include "util/thread_pool.h"
@@ -376,34 +377,77 @@ DescribeOptions DescribeOptionsOf(const Run& r, bool query) {
   return d;
 }
 
-// Reads image i of a split and computes its raw descriptors (steps 1-6); errors get the dataset, split and
-// image index prepended. Sources without masks read only the features.
-ImageDescription DescribeOne(const SplitInput& in, size_t i, const Dataset& ds, const ImageDescriber& d) {
-  const std::string& name = (*in.names)[i];
+// What describing image i of a split reads: its masks (step 1, cropped for regions.query_crop) and its
+// feature grid, which is not read when the masks leave the image without segments.
+struct ImageInput {
+  ImageMasks masks;
+  std::optional<FeatureGrid> features;
+  size_t bytes() const { return masks.bits.size() + (features ? features->data.size() * sizeof(float) : 0); }
+};
+
+// Errors of image i get the dataset, split and image index prepended.
+template <typename F>
+auto ForImage(const SplitInput& in, size_t i, const Dataset& ds, F&& f) {
   try {
-    ImageMasks masks;
-    masks.image = name;
-    if (in.masks) masks = in.masks->Read(name, false, ds.sam_height, ds.sam_width);
-    if (in.crops) masks = CropMasksToBox(masks, (*in.crops)[i].box, (*in.crops)[i].original);
-    RegionInput ri = MasksInput(masks, static_cast<int64_t>(i));
-    ri.image = name;
+    return f();
+  } catch (const InputError& e) {
+    ThrowInput("dataset '{}', {} image {} ('{}'): {}", ds.name, in.split, i, (*in.names)[i], e.what());
+  }
+}
+
+ImageInput ReadImage(const SplitInput& in, size_t i, const Dataset& ds, const ImageDescriber& d) {
+  return ForImage(in, i, ds, [&] {
+    ImageInput input;
+    const std::string& name = (*in.names)[i];
+    input.masks.image = name;
+    if (in.masks) input.masks = in.masks->Read(name, false, ds.sam_height, ds.sam_width);
+    if (in.crops) input.masks = CropMasksToBox(input.masks, (*in.crops)[i].box, (*in.crops)[i].original);
+    // SAM found nothing: the image has no segments and its features are not needed.
+    if (!(in.masks && input.masks.count() == 0 && !in.objects))
+      input.features = in.features->Read(name, d.grid().grid_h(), d.grid().grid_w(), in.feature_dim);
+    return input;
+  });
+}
+
+// Computes image i's raw descriptors (steps 1-6) from what ReadImage read.
+ImageDescription DescribeRead(const SplitInput& in, size_t i, const Dataset& ds, const ImageDescriber& d,
+                              const ImageInput& input) {
+  return ForImage(in, i, ds, [&] {
+    RegionInput ri = MasksInput(input.masks, static_cast<int64_t>(i));
+    ri.image = (*in.names)[i];
     ri.split = in.split;
     if (in.objects) {
       ri.object_mask = &(*in.objects)[i].mask;
       ri.object_id = (*in.objects)[i].id;
     }
-    if (in.masks && masks.count() == 0 && !ri.object_mask) {
-      // SAM found nothing: the image has no segments (a query with none counts as a miss).
+    if (!input.features) {  // a query with no segments counts as a miss
       ImageDescription empty;
       empty.dim = d.out_dim();
       return empty;
     }
-    const FeatureGrid f = in.features->Read(name, d.grid().grid_h(), d.grid().grid_w(), in.feature_dim);
-    return d.DescribeRaw(ri, f, false);
-  } catch (const InputError& e) {
-    ThrowInput("dataset '{}', {} image {} ('{}'): {}", ds.name, in.split, i, name, e.what());
-  }
+    return d.DescribeRaw(ri, *input.features, false);
+  });
 }
+
+// Reading runs on its own thread, at most kPrefetchImages images (and beyond the first, kPrefetchBytes) ahead of
+// the describing threads: reading overlaps describing with bounded memory, and the images and their order are
+// those of a serial loop.
+constexpr size_t kPrefetchImages = 4, kPrefetchBytes = size_t{256} << 20;
+
+// Images first + [0, n) of a split, read ahead.
+class ImagePrefetch {
+ public:
+  ImagePrefetch(const SplitInput& in, const Dataset& ds, const ImageDescriber& d, size_t first, size_t n)
+      : first_(first),
+        queue_(n, kPrefetchImages, kPrefetchBytes, [&in, &ds, &d, first](size_t k) { return ReadImage(in, first + k, ds, d); },
+               [](const ImageInput& x) { return x.bytes(); }) {}
+  ImageInput Take(size_t i) { return queue_.Take(i - first_); }
+  void Drop(size_t i) { queue_.Drop(i - first_); }
+
+ private:
+  size_t first_;
+  Prefetcher<ImageInput> queue_;
+};
 
 // Images are described in fixed groups of kGroup consecutive images: one task per group on the thread pool,
 // one PCA product per group. The grouping never depends on the thread count.
@@ -439,12 +483,13 @@ void DescribeImages(const SplitInput& in, const Dataset& ds, const ImageDescribe
   const size_t groups = starts.size() - 1;
   const size_t window = static_cast<size_t>(threads) + 1;
   std::vector<std::vector<ImageDescription>> slots(window);
+  ImagePrefetch prefetch(in, ds, d, static_cast<size_t>(begin), static_cast<size_t>(end - begin));
   OrderedParallel(
       groups, threads, window,
       [&](size_t g, int) {
         auto& slot = slots[g % window];
         slot.clear();
-        for (size_t i = starts[g]; i < starts[g + 1]; ++i) slot.push_back(DescribeOne(in, i, ds, d));
+        for (size_t i = starts[g]; i < starts[g + 1]; ++i) slot.push_back(DescribeRead(in, i, ds, d, prefetch.Take(i)));
         std::vector<ImageDescription*> ptrs;
         for (auto& r : slot) ptrs.push_back(&r);
         d.Project(ptrs);
@@ -551,12 +596,16 @@ std::vector<float> SamplePcaTraining(const Run& r, int64_t* n_samples, double* r
   // Exact bound: with ratio < 1 the per-image int(S * ratio) sum to at most max_samples.
   X.reserve(static_cast<size_t>(std::min(total, cfg.pca.max_samples)) * dim);
   Progress progress("PCA training descriptors", static_cast<size_t>(n));
+  ImagePrefetch prefetch(in, r.ds, raw, 0, static_cast<size_t>(n));
   OrderedParallel(
       static_cast<size_t>(n), r.threads, window,
       [&](size_t i, int) {
         slots[i % window].clear();
-        if (stop) return;
-        const ImageDescription d = DescribeOne(in, i, r.ds, raw);
+        if (stop) {
+          prefetch.Drop(i);
+          return;
+        }
+        const ImageDescription d = DescribeRead(in, i, r.ds, raw, prefetch.Take(i));
         const int S = d.num_segments;
         const auto take = static_cast<int64_t>(static_cast<double>(S) * ratio);  // Python int() truncation
         std::vector<int> rows(S);

@@ -323,8 +323,16 @@ DatasetInfo File::Info(const Id& d, const std::string& dataset_path) const {
   info.type_size = H5Tget_size(type.get());
   if (info.type_class == TypeClass::kInteger) info.is_signed = H5Tget_sign(type.get()) == H5T_SGN_2;
   Id plist(H5Dget_create_plist(d.get()), H5Pclose);
-  info.chunked = plist.valid() && H5Pget_layout(plist.get()) == H5D_CHUNKED;
+  const H5D_layout_t layout = plist.valid() ? H5Pget_layout(plist.get()) : H5D_LAYOUT_ERROR;
+  info.chunked = layout == H5D_CHUNKED;
   info.filtered = info.chunked && H5Pget_nfilters(plist.get()) > 0;
+  info.contiguous = layout == H5D_CONTIGUOUS && H5Pget_external_count(plist.get()) == 0;
+  if (info.chunked) {
+    std::vector<hsize_t> c(info.dims.size());
+    if (H5Pget_chunk(plist.get(), static_cast<int>(c.size()), c.data()) == static_cast<int>(c.size()))
+      info.chunk_dims.assign(c.begin(), c.end());
+  }
+  H5Eclear2(H5E_DEFAULT);
   info.stored_bytes = H5Dget_storage_size(d.get());
   CheckDeclaredShape(info, dataset_path, path_);
   return info;
@@ -381,25 +389,14 @@ RawLayout File::Locate(const Id& d, const DatasetInfo& info) const {
   RawLayout raw;
   const int64_t n = info.num_elements();
   if (!raw_ok_ || info.filtered || n <= 0 || info.dims.empty()) return raw;
-  Id plist(H5Dget_create_plist(d.get()), H5Pclose);
-  if (!plist.valid() || H5Pget_external_count(plist.get()) != 0) {
-    H5Eclear2(H5E_DEFAULT);
-    return raw;
-  }
-  const H5D_layout_t layout = H5Pget_layout(plist.get());
-  if (layout == H5D_CONTIGUOUS) {
+  if (info.contiguous) {
     const haddr_t addr = H5Dget_offset(d.get());
     H5Eclear2(H5E_DEFAULT);
     if (addr == HADDR_UNDEF) return raw;  // never written: H5Dread gives the fill value
     raw.piece_bytes = static_cast<uint64_t>(n) * info.type_size;
     raw.offsets.push_back(addr);
-  } else if (layout == H5D_CHUNKED) {
-    std::vector<hsize_t> c(info.dims.size());
-    if (H5Pget_chunk(plist.get(), static_cast<int>(c.size()), c.data()) != static_cast<int>(c.size())) {
-      H5Eclear2(H5E_DEFAULT);
-      return raw;
-    }
-    raw.chunk.assign(c.begin(), c.end());
+  } else if (info.chunked && info.chunk_dims.size() == info.dims.size()) {
+    raw.chunk = info.chunk_dims;
     raw.piece_bytes = info.type_size;
     for (int64_t x : raw.chunk) raw.piece_bytes *= static_cast<uint64_t>(x);
     raw.offsets = ChunkOffsets(d.get(), info.dims, raw.chunk, raw.piece_bytes);

@@ -43,6 +43,8 @@ struct DatasetInfo {
   bool is_signed = true;
   bool chunked = false;
   bool filtered = false;     // chunks pass through filters (deflate, shuffle, ...)
+  bool contiguous = false;   // H5D_CONTIGUOUS storage in this file (not external)
+  std::vector<int64_t> chunk_dims;  // chunk shape when chunked
   uint64_t stored_bytes = 0;  // bytes the file holds for the data (H5Dget_storage_size)
   int64_t num_elements() const;
   std::string Describe() const;  // e.g. "float32 [1, 1536, 34, 45]"

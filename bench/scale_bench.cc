@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <random>
 
 #include "aggregate/pca.h"
@@ -28,6 +29,7 @@
 #include "synth/synth.h"
 #include "util/blas.h"
 #include "util/memory.h"
+#include "util/prefetch.h"
 #include "util/progress.h"
 #include "util/thread_pool.h"
 
@@ -36,6 +38,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 const Clock::time_point kStart = Clock::now();
+
+double ThreadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 template <typename... A>
 void Say(const char* fmt, A... a) {
@@ -154,23 +162,51 @@ World MakeWorld(int images, const vpr::fs::path& dir) {
   return w;
 }
 
-// Reads every image once (masks + features, the pipeline's readers); returns seconds per image.
+// Reads every image (masks + features, the pipeline's readers); returns seconds per image. The timed pass reads
+// into buffers the allocator recycles, as in the pipeline (which keeps no image), through freshly opened files
+// (libhdf5's metadata cache starts cold, as for every image of a run). A first pass keeps the images for the later stages; it reads into
+// fresh memory and so pays the first touch of every page (15.5 MB per image; page faults are slow on this
+// virtual machine): printed for comparison with older runs, which timed that pass.
 double ReadAll(World& w) {
-  const vpr::MaskCache mc(w.sum.paths.db_masks);
-  const vpr::FeatureCache fc(w.sum.paths.db_features);
-  const std::vector<std::string> names = mc.ImageNames();
+  const std::vector<std::string> names = vpr::MaskCache(w.sum.paths.db_masks).ImageNames();
   w.masks.clear();
   w.feats.clear();
-  const auto t = Clock::now();
-  for (const auto& n : names) {
-    w.masks.push_back(mc.Read(n, false, w.so.SamHeight(), w.so.SamWidth()));
-    w.feats.push_back(fc.Read(n, w.so.GridH(), w.so.GridW(), kDim));
+  {
+    const vpr::MaskCache mc(w.sum.paths.db_masks);
+    const vpr::FeatureCache fc(w.sum.paths.db_features);
+    const auto t = Clock::now();
+    for (const auto& n : names) {
+      w.masks.push_back(mc.Read(n, false, w.so.SamHeight(), w.so.SamWidth()));
+      w.feats.push_back(fc.Read(n, w.so.GridH(), w.so.GridW(), kDim));
+    }
+    Say("read into fresh memory kept for the later stages (first touch of every page): %.1f ms/image",
+        1e3 * Since(t) / names.size());
   }
-  const double s = Since(t) / names.size();
+  {
+    // One image read before, so that the allocator holds the buffers a long run recycles (memory first touched
+    // once per run, not per image).
+    const vpr::ImageMasks m = vpr::MaskCache(w.sum.paths.db_masks).Read(names[0], false, w.so.SamHeight(), w.so.SamWidth());
+    const vpr::FeatureGrid f = vpr::FeatureCache(w.sum.paths.db_features).Read(names[0], w.so.GridH(), w.so.GridW(), kDim);
+  }
+  const vpr::MaskCache mc(w.sum.paths.db_masks);
+  const vpr::FeatureCache fc(w.sum.paths.db_features);
+  double mask_s = 0, feature_s = 0;
+  const double cpu0 = ThreadCpuSeconds();
+  for (const auto& n : names) {
+    auto t = Clock::now();
+    const vpr::ImageMasks m = mc.Read(n, false, w.so.SamHeight(), w.so.SamWidth());
+    mask_s += Since(t);
+    t = Clock::now();
+    const vpr::FeatureGrid f = fc.Read(n, w.so.GridH(), w.so.GridW(), kDim);
+    feature_s += Since(t);
+  }
+  // CPU time of this thread beside the wall time: on the shared machine the reader gets a fraction of a core.
+  Say("read: masks %.2f ms/image, features %.2f ms/image; CPU time %.2f ms/image", 1e3 * mask_s / names.size(),
+      1e3 * feature_s / names.size(), 1e3 * (ThreadCpuSeconds() - cpu0) / names.size());
   double bytes = 0;
   for (size_t i = 0; i < names.size(); ++i) bytes += w.masks[i].bits.size() + 4.0 * w.feats[i].data.size();
   w.bytes_per_image = bytes / names.size();
-  return s;
+  return (mask_s + feature_s) / names.size();
 }
 
 struct Prepared {
@@ -258,19 +294,27 @@ std::pair<double, double> MeasureStages(const World& w, const Rates& r, const vp
   return {p.segments, p.patches};
 }
 
-// The pipeline's own path (read, DescribeRaw, Project in groups of 4) on all threads: seconds per image.
+// The pipeline's own path (read ahead on one thread as in experiment/pipeline.cc, DescribeRaw, Project in
+// groups of 4) on all threads: seconds per image.
 double PipelineThroughput(const World& w, const vpr::ImageDescriber& d, int threads) {
   const vpr::MaskCache mc(w.sum.paths.db_masks);
   const vpr::FeatureCache fc(w.sum.paths.db_features);
   const std::vector<std::string> names = mc.ImageNames();
   const vpr::ScopedBlasThreads one(1);
+  using Input = std::pair<vpr::ImageMasks, vpr::FeatureGrid>;
   const auto t = Clock::now();
+  vpr::Prefetcher<Input> read(
+      names.size(), 4, size_t{256} << 20,
+      [&](size_t i) {
+        return Input(mc.Read(names[i], false, w.so.SamHeight(), w.so.SamWidth()),
+                     fc.Read(names[i], w.so.GridH(), w.so.GridW(), kDim));
+      },
+      [](const Input& x) { return x.first.bits.size() + 4 * x.second.data.size(); });
   vpr::ParallelFor((names.size() + kGroup - 1) / kGroup, threads, [&](size_t g, int) {
     std::vector<vpr::ImageDescription> group;
     for (size_t i = g * kGroup; i < std::min(names.size(), (g + 1) * kGroup); ++i) {
-      const vpr::ImageMasks m = mc.Read(names[i], false, w.so.SamHeight(), w.so.SamWidth());
-      const vpr::FeatureGrid f = fc.Read(names[i], w.so.GridH(), w.so.GridW(), kDim);
-      group.push_back(d.DescribeRaw(vpr::MasksInput(m), f, false));
+      const Input x = read.Take(i);
+      group.push_back(d.DescribeRaw(vpr::MasksInput(x.first), x.second, false));
     }
     std::vector<vpr::ImageDescription*> ptrs;
     for (auto& x : group) ptrs.push_back(&x);
@@ -504,11 +548,12 @@ void PrintTables(const Rates& r, const std::vector<IndexRow>& idx) {
 
 int main(int argc, char** argv) {
   CLI::App app{"bench_scale: every stage of a Pitts30K cell vs its bound, and the projected cell time"};
-  bool quick = false;
+  bool quick = false, read_only = false;
   int threads = 0, images = 0;
   int64_t db = 0, queries = 0;
   std::string data = "/tmp/vprbench-bench-scale";
   app.add_flag("--quick", quick, "Small samples (under 2 minutes)");
+  app.add_flag("--read-only", read_only, "Only the read stage (synthesis, then reading every image once)");
   app.add_option("--threads", threads, "Threads (default: all cores)");
   app.add_option("--images", images, "Images for the per-image stages (default 200, --quick 12)");
   app.add_option("--db", db, "Database descriptors for the search stage (default 871000, --quick 10000)");
@@ -526,6 +571,10 @@ int main(int argc, char** argv) {
   const double read_s = ReadAll(w);
   AddRow("read (masks + features)", 1e3 * read_s, 1e3 * w.bytes_per_image / (rates.memcpy_gbs * 1e9), "ms/image",
          "its bytes at memcpy rate");
+  if (read_only) {
+    vpr::fs::remove_all(data);
+    return 0;
+  }
   const vpr::Vocabulary vocab = vpr::Vocabulary::Load(w.sum.paths.vocabulary);
   const vpr::PcaModel pca = RandomPca(int64_t(kClusters) * kDim, kComponents);
   const vpr::GridMapping grid(w.so.width, w.so.height, w.so.SamWidth(), w.so.SamHeight());

@@ -164,9 +164,9 @@ World MakeWorld(int images, const vpr::fs::path& dir) {
 
 // Reads every image (masks + features, the pipeline's readers); returns seconds per image. The timed pass reads
 // into buffers the allocator recycles, as in the pipeline (which keeps no image), through freshly opened files
-// (libhdf5's metadata cache starts cold, as for every image of a run). A first pass keeps the images for the later stages; it reads into
-// fresh memory and so pays the first touch of every page (15.5 MB per image; page faults are slow on this
-// virtual machine): printed for comparison with older runs, which timed that pass.
+// (libhdf5's metadata cache starts cold, as for every image of a run). A first pass keeps the images for the
+// later stages; it reads into fresh memory and so pays the first touch of every page (15.5 MB per image; page
+// faults are slow on this virtual machine): printed for comparison with older runs, which timed that pass.
 double ReadAll(World& w) {
   const std::vector<std::string> names = vpr::MaskCache(w.sum.paths.db_masks).ImageNames();
   w.masks.clear();
@@ -185,8 +185,10 @@ double ReadAll(World& w) {
   {
     // One image read before, so that the allocator holds the buffers a long run recycles (memory first touched
     // once per run, not per image).
-    const vpr::ImageMasks m = vpr::MaskCache(w.sum.paths.db_masks).Read(names[0], false, w.so.SamHeight(), w.so.SamWidth());
-    const vpr::FeatureGrid f = vpr::FeatureCache(w.sum.paths.db_features).Read(names[0], w.so.GridH(), w.so.GridW(), kDim);
+    const vpr::ImageMasks m =
+        vpr::MaskCache(w.sum.paths.db_masks).Read(names[0], false, w.so.SamHeight(), w.so.SamWidth());
+    const vpr::FeatureGrid f =
+        vpr::FeatureCache(w.sum.paths.db_features).Read(names[0], w.so.GridH(), w.so.GridW(), kDim);
   }
   const vpr::MaskCache mc(w.sum.paths.db_masks);
   const vpr::FeatureCache fc(w.sum.paths.db_features);

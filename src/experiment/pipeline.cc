@@ -439,8 +439,10 @@ class ImagePrefetch {
  public:
   ImagePrefetch(const SplitInput& in, const Dataset& ds, const ImageDescriber& d, size_t first, size_t n)
       : first_(first),
-        queue_(n, kPrefetchImages, kPrefetchBytes, [&in, &ds, &d, first](size_t k) { return ReadImage(in, first + k, ds, d); },
-               [](const ImageInput& x) { return x.bytes(); }) {}
+        queue_(
+            n, kPrefetchImages, kPrefetchBytes,
+            [&in, &ds, &d, first](size_t k) { return ReadImage(in, first + k, ds, d); },
+            [](const ImageInput& x) { return x.bytes(); }) {}
   ImageInput Take(size_t i) { return queue_.Take(i - first_); }
   void Drop(size_t i) { queue_.Drop(i - first_); }
 

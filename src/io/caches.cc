@@ -39,8 +39,9 @@ struct RawMask {
 };
 
 bool IsByteMaskType(const h5::DatasetInfo& info) {
-  return info.type_size == 1 && (info.type_class == h5::TypeClass::kEnum || info.type_class == h5::TypeClass::kInteger ||
-                                 info.type_class == h5::TypeClass::kBitfield);
+  const h5::TypeClass c = info.type_class;
+  return info.type_size == 1 &&
+         (c == h5::TypeClass::kEnum || c == h5::TypeClass::kInteger || c == h5::TypeClass::kBitfield);
 }
 
 }  // namespace

@@ -176,8 +176,10 @@ TEST(CacheFastPath, NonFiniteFeaturesNameTheFirstInTheFilesOrder) {
     const fs::path file = dir / (chunked ? "c.h5" : "k.h5");
     CreateFileWithGroups(file, {"x.jpg"});
     AddWithLayout(file, "x.jpg/ift_dino", {1, D, h, w}, H5T_NATIVE_FLOAT, chw.data(),
-                    chunked ? H5D_CHUNKED : H5D_CONTIGUOUS, chunked ? std::vector<int64_t>{1, 4, 2, 2} : std::vector<int64_t>{});
-    EXPECT_THROW_WITH(FeatureCache(file).Read("x.jpg"), "features of image 'x.jpg'", "contain inf at patch 13 (row 2, col 3), channel 1");
+                  chunked ? H5D_CHUNKED : H5D_CONTIGUOUS,
+                  chunked ? std::vector<int64_t>{1, 4, 2, 2} : std::vector<int64_t>{});
+    EXPECT_THROW_WITH(FeatureCache(file).Read("x.jpg"), "features of image 'x.jpg'",
+                      "contain inf at patch 13 (row 2, col 3), channel 1");
   }
 }
 

@@ -45,7 +45,8 @@ TEST(Prefetcher, HandsOverEveryItemInOrderWithBoundedReadAhead) {
 
 TEST(Prefetcher, TheByteBudgetBoundsReadAheadBeyondTheFirstItem) {
   Counting c;
-  Prefetcher<std::string> p(50, 100, 3, [&](size_t i) { return c.Read(i); }, [](const std::string&) { return size_t{2}; });
+  Prefetcher<std::string> p(
+      50, 100, 3, [&](size_t i) { return c.Read(i); }, [](const std::string&) { return size_t{2}; });
   for (size_t i = 0; i < 50; ++i) {
     EXPECT_EQ(p.Take(i), std::to_string(i));
     ++c.taken;

@@ -333,7 +333,7 @@ std::vector<ConfigField> BuildFields() {
                       return c.pca.enabled && c.aggregation.method == Aggregation::kVladHard;
                     })));
   // ... retrieval groups.
-  f.push_back(Field("index.spec", "index", "exact flat L2 (faiss IndexFlatL2 semantics), or flann-kdtree:T:C, flann-kmeans:B:I:C, faiss-flat, "
+  f.push_back(Field("index.spec", "index", "exact flat L2 (faiss IndexFlatL2 semantics), or ivf-gemm:NLIST:NPROBE, flann-kdtree:T:C, flann-kmeans:B:I:C, faiss-flat, "
                     "ivf-flat:NLIST:NPROBE, ivf-pq:NLIST:M:NBITS:NPROBE:RERANK, hnsw:M:EFC:EFS",
                     VPR_REF(index.spec)));
   f.push_back(Field("index.search_k", "index", "matches searched per query segment (the code searches 200)",

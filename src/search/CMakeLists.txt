@@ -1,5 +1,6 @@
-# vpr_search: exact flat L2 search (blocked sgemm + partial top-k) and the optional FLANN / faiss indexes.
-set(_search_sources index.cc topk.cc flat_index.cc)
+# vpr_search: exact flat L2 search (blocked sgemm + partial top-k), our IVF index (ivf-gemm) and the optional
+# FLANN / faiss indexes.
+set(_search_sources index.cc topk.cc flat_index.cc ivf_index.cc)
 set(_search_deps vpr_util vpr_blas)
 set(_search_defs "")
 

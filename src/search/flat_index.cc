@@ -14,6 +14,7 @@
 #include <mutex>
 #include <span>
 
+#include "search/screening.h"
 #include "search/topk.h"
 #include "util/blas.h"
 #include "util/error.h"
@@ -25,6 +26,16 @@ namespace {
 constexpr int64_t kMaxBlockFloats = int64_t{1} << 28;  // 1 GiB inner-product buffer per worker
 
 int64_t CeilDiv(int64_t a, int64_t b) { return (a + b - 1) / b; }
+
+// Per-worker buffers of the search (reused across blocks).
+struct WorkerScratch {
+  std::vector<float> ip;  // query_tile x db_tile inner products
+  detail::ScanScratch scan;
+};
+
+}  // namespace
+
+namespace detail {
 
 // Screening margin of a query with squared norm qn: twice a bound on |BLAS distance - reference distance|,
 // plus the rounding of (k-th distance + margin). Both inner products are sums of `dim` float products, each
@@ -42,16 +53,9 @@ float ScreeningMargin(int dim, float qn, float max_yn) {
   return m;
 }
 
-// Per-worker buffers of the search (reused across blocks).
-struct WorkerScratch {
-  std::vector<float> ip;      // query_tile x db_tile inner products
-  std::vector<float> dist;    // one row's distances (first block of a row)
-  std::vector<float> select;  // copy of `dist` for the selection
-};
-
 // Bit t is set when candidate t of the 16 starting at db_norms / ip passes `bound` (a negative distance passes
 // like its clamped 0 would). 2 * ip is computed as ip + ip, which is exact either way.
-inline unsigned PassMask16(float qnorm, const float* db_norms, const float* ip, float bound) {
+static inline unsigned PassMask16(float qnorm, const float* db_norms, const float* ip, float bound) {
   unsigned mask = 0;
 #if defined(__SSE2__)
   const __m128 q = _mm_set1_ps(qnorm), b = _mm_set1_ps(bound);
@@ -69,8 +73,8 @@ inline unsigned PassMask16(float qnorm, const float* db_norms, const float* ip, 
 // Absorbs one row of an inner-product block into the row's band. The first block a row sees goes in whole
 // (one selection over it sets a tight bound at once); after that nearly every candidate fails the bound test,
 // so 16 candidates at a time are tested with vector compares and only those that pass are visited.
-inline void ScanRow(TopKRows& topk, int64_t row, float qnorm, const float* db_norms, const float* ip, int64_t nb,
-                    int64_t id0, WorkerScratch& scratch) {
+void ScanRow(TopKRows& topk, int64_t row, float qnorm, const float* db_norms, const float* ip, int64_t nb, int64_t id0,
+             ScanScratch& scratch) {
   if (topk.bound(row) == std::numeric_limits<float>::infinity()) {
     std::vector<float>& d = scratch.dist;
     d.resize(static_cast<size_t>(nb));
@@ -142,7 +146,7 @@ void RecomputeReference(const float* x, float qn, const float* db, const float* 
     cands[i].dist = ReferenceL2(qn, db_norms[cands[i].id], ReferenceDot(x, db + cands[i].id * dim, dim));
 }
 
-}  // namespace
+}  // namespace detail
 
 float ReferenceDot(const float* x, const float* y, int dim) {
   float s = 0.0f;
@@ -227,7 +231,7 @@ SearchResult FlatL2Index::Search(const float* q, int64_t nq, int k) const {
     const int64_t n_qt = CeilDiv(rows, tq);
     topk.Reset();
     for (int64_t r = 0; r < rows; ++r)
-      topk.SetMargin(r, ScreeningMargin(dim_, qnorms[static_cast<size_t>(b0 + r)], max_norm_));
+      topk.SetMargin(r, detail::ScreeningMargin(dim_, qnorms[static_cast<size_t>(b0 + r)], max_norm_));
     // Blocks of one query tile may run concurrently (different database tiles); their selection passes are
     // serialised per tile. Database-tile-major item order keeps concurrent workers on different query tiles.
     std::unique_ptr<std::mutex[]> locks(new std::mutex[static_cast<size_t>(n_qt)]);
@@ -245,8 +249,8 @@ SearchResult FlatL2Index::Search(const float* q, int64_t nq, int k) const {
                   q + i0 * dim_, dim_, data_.data() + j0 * dim_, dim_, 0.0f, buf.data(), static_cast<int>(nb));
       std::lock_guard<std::mutex> lock(locks[static_cast<size_t>(qt)]);
       for (int64_t r = 0; r < m; ++r)
-        ScanRow(topk, i0 - b0 + r, qnorms[static_cast<size_t>(i0 + r)], norms_.data() + j0, buf.data() + r * nb, nb,
-                j0, ws);
+        detail::ScanRow(topk, i0 - b0 + r, qnorms[static_cast<size_t>(i0 + r)], norms_.data() + j0,
+                        buf.data() + r * nb, nb, j0, ws.scan);
     });
     ParallelFor(static_cast<size_t>(n_qt), threads, [&](size_t qt, int) {
       const int64_t r0 = static_cast<int64_t>(qt) * tq;
@@ -254,7 +258,8 @@ SearchResult FlatL2Index::Search(const float* q, int64_t nq, int k) const {
       for (int64_t r = r0; r < r1; ++r) {
         const int64_t i = b0 + r;
         const std::span<Neighbor> cands = topk.Candidates(r);
-        RecomputeReference(q + i * dim_, qnorms[static_cast<size_t>(i)], data_.data(), norms_.data(), dim_, cands);
+        detail::RecomputeReference(q + i * dim_, qnorms[static_cast<size_t>(i)], data_.data(), norms_.data(), dim_,
+                                   cands);
         const size_t off = static_cast<size_t>(i * k);
         SelectTopK(cands, k, res.distances.data() + off, res.labels.data() + off);
       }

@@ -7,6 +7,7 @@
 
 #include "search/flat_index.h"
 #include "search/flann_index.h"
+#include "search/ivf_index.h"
 #include "util/error.h"
 #include "util/progress.h"
 #include "util/strings.h"
@@ -101,8 +102,9 @@ bool HaveFaiss() {
 namespace {
 
 constexpr const char* kKnownSpecs =
-    "flat, flann-kdtree:TREES:CHECKS, flann-kmeans:BRANCHING:ITERATIONS:CHECKS, faiss-flat, ivf-flat:NLIST:NPROBE, "
-    "ivf-pq:NLIST:M:NBITS:NPROBE:RERANK, hnsw:M:EFC:EFS (optional :seed=N after the FLANN, IVF and HNSW specs)";
+    "flat, ivf-gemm:NLIST:NPROBE, flann-kdtree:TREES:CHECKS, flann-kmeans:BRANCHING:ITERATIONS:CHECKS, faiss-flat, "
+    "ivf-flat:NLIST:NPROBE, ivf-pq:NLIST:M:NBITS:NPROBE:RERANK, hnsw:M:EFC:EFS (optional :seed=N after the "
+    "ivf-gemm, FLANN, IVF and HNSW specs)";
 
 int SpecInt(const std::string& spec, const std::string& field, const std::string& text) {
   int v = 0;
@@ -119,7 +121,7 @@ int SpecCount(const std::string& spec, const std::string& field, const std::stri
 }
 #endif
 
-// "seed=N" as an optional last field of the FLANN specs.
+// "seed=N" as an optional last field of the approximate specs.
 bool TakeSeed(const std::string& spec, std::vector<std::string>& parts, long* seed) {
   if (parts.empty() || !StartsWith(parts.back(), "seed=")) return false;
   *seed = SpecInt(spec, "seed", parts.back().substr(5));
@@ -138,6 +140,16 @@ std::unique_ptr<Index> MakeIndex(const std::string& spec, int dim, int threads) 
     FlatIndexOptions o;
     o.threads = threads;
     return std::make_unique<FlatL2Index>(dim, o);
+  }
+  if (kind == "ivf-gemm") {
+    IvfGemmOptions o;
+    o.threads = threads;
+    TakeSeed(spec, parts, &o.seed);
+    if (parts.size() != 3) ThrowConfig("index spec '{}': expected ivf-gemm:NLIST:NPROBE[:seed=N]", spec);
+    o.nlist = SpecInt(spec, "NLIST", parts[1]);
+    o.nprobe = SpecInt(spec, "NPROBE", parts[2]);
+    if (o.nprobe > o.nlist) ThrowConfig("index spec '{}': NPROBE = {} exceeds NLIST = {}", spec, o.nprobe, o.nlist);
+    return std::make_unique<IvfGemmIndex>(dim, o);
   }
   if (kind == "flann-kdtree" || kind == "flann-kmeans") {
     FlannOptions o;

@@ -1,6 +1,9 @@
 // Nearest-neighbour indexes over database descriptors (SPEC section 2 step 8): squared L2 distances, top-k per
 // query. One small interface in the spirit of faiss::Index; implementations are chosen by a spec string:
 //   "flat"                      exact, blocked BLAS products + partial top-k (search/flat_index.h)
+//   "ivf-gemm:NLIST:NPROBE"     our inverted file: seeded L2 k-means lists, each list scanned against the block
+//                               of queries probing it with one sgemm; flat's exact distances and tie order
+//                               (approximate only in the lists probed; search/ivf_index.h)
 //   "flann-kdtree:TREES:CHECKS" FLANN randomized kd-trees (approximate), when FLANN is available
 //   "flann-kmeans:BRANCHING:ITERATIONS:CHECKS"  FLANN hierarchical k-means tree (approximate, seeded)
 //   "faiss-flat"                faiss::IndexFlatL2 (exact), when built with faiss

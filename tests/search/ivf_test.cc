@@ -1,0 +1,176 @@
+// ivf-gemm (search/ivf_index.h) against exact search on clustered synthetic data: its recall at a stated
+// value, every list probed = the flat index bit for bit, the same results at 1 and 2 threads and at any tile
+// and block sizes, padding, spec round trips and errors.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "search/index.h"
+#include "search/ivf_index.h"
+#include "test_support.h"
+#include "util/error.h"
+
+namespace vpr {
+namespace {
+
+constexpr int kDim = 64, kK = 10;
+
+// Unit rows around `places` Gaussian centres (like whitened, L2-normalised segment descriptors).
+std::vector<float> Clustered(int64_t n, int places, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> g(0.0f, 1.0f);
+  std::vector<float> centres(static_cast<size_t>(places) * kDim);
+  std::mt19937 crng(7);
+  for (float& c : centres) c = g(crng);
+  std::vector<float> x(static_cast<size_t>(n) * kDim);
+  for (int64_t i = 0; i < n; ++i) {
+    const float* c = centres.data() + (rng() % places) * kDim;
+    double ss = 0;
+    for (int j = 0; j < kDim; ++j) {
+      x[i * kDim + j] = c[j] + 0.6f * g(rng);
+      ss += double{x[i * kDim + j]} * x[i * kDim + j];
+    }
+    for (int j = 0; j < kDim; ++j) x[i * kDim + j] /= static_cast<float>(std::sqrt(ss));
+  }
+  return x;
+}
+
+double Recall(const SearchResult& a, const SearchResult& exact) {
+  double hit = 0;
+  for (int64_t q = 0; q < exact.nq; ++q) {
+    std::vector<int64_t> e(exact.labels.begin() + q * exact.k, exact.labels.begin() + (q + 1) * exact.k);
+    std::sort(e.begin(), e.end());
+    for (int j = 0; j < a.k; ++j) hit += std::binary_search(e.begin(), e.end(), a.label(q, j));
+  }
+  return hit / static_cast<double>(exact.nq * exact.k);
+}
+
+struct Data {
+  std::vector<float> db, q;
+  SearchResult exact;
+};
+
+// 6,000 database rows (with 200 exact duplicates, so that equal distances occur) and 300 queries.
+const Data& TestData() {
+  static const Data data = [] {
+    Data d;
+    d.db = Clustered(6000, 150, 1);
+    std::copy_n(d.db.begin(), 200 * kDim, d.db.begin() + 5800 * kDim);
+    d.q = Clustered(300, 150, 2);
+    auto flat = MakeIndex("flat", kDim, 1);
+    flat->Add(d.db.data(), 6000);
+    d.exact = flat->Search(d.q.data(), 300, kK);
+    return d;
+  }();
+  return data;
+}
+
+SearchResult BuildAndSearch(Index& idx, const Data& d, int adds = 1) {
+  const int64_t n = static_cast<int64_t>(d.db.size()) / kDim, part = n / adds;
+  for (int a = 0; a < adds; ++a) {
+    const int64_t b = a * part, e = a + 1 == adds ? n : b + part;
+    idx.Add(d.db.data() + b * kDim, e - b);
+  }
+  EXPECT_EQ(idx.size(), n);
+  return idx.Search(d.q.data(), static_cast<int64_t>(d.q.size()) / kDim, kK);
+}
+
+SearchResult BuildAndSearch(const std::string& spec, int threads, int adds = 1) {
+  auto idx = MakeIndex(spec, kDim, threads);
+  return BuildAndSearch(*idx, TestData(), adds);
+}
+
+TEST(IvfGemm, MeetsItsRecallAtAQuarterOfTheLists) {
+  const Data& d = TestData();
+  const SearchResult r = BuildAndSearch("ivf-gemm:64:16", 2);
+  const double recall = Recall(r, d.exact);
+  RecordProperty("recall_at_10", std::to_string(recall));
+  EXPECT_GE(recall, 0.999);  // measured: 1.0
+  for (int64_t q = 0; q < r.nq; ++q)
+    for (int j = 1; j < kK; ++j) EXPECT_LE(r.distance(q, j - 1), r.distance(q, j)) << "row " << q;
+  const double recall4 = Recall(BuildAndSearch("ivf-gemm:64:4", 2), d.exact);
+  RecordProperty("recall_at_10_nprobe_4", std::to_string(recall4));
+  EXPECT_GE(recall4, 0.995);  // measured: 0.99967
+}
+
+TEST(IvfGemm, EveryListProbedIsTheFlatIndexBitForBit) {
+  const Data& d = TestData();
+  for (int adds : {1, 3}) {
+    const SearchResult r = BuildAndSearch("ivf-gemm:32:32", 2, adds);
+    EXPECT_EQ(r.labels, d.exact.labels) << adds << " Adds";
+    EXPECT_EQ(r.distances, d.exact.distances) << adds << " Adds";
+  }
+  // The same lists with all of them probed later.
+  IvfGemmIndex idx(kDim, IvfGemmOptions{.nlist = 32, .nprobe = 2});
+  const SearchResult few = BuildAndSearch(idx, d);
+  idx.SetNprobe(32);
+  const SearchResult all = idx.Search(d.q.data(), 300, kK);
+  EXPECT_EQ(all.labels, d.exact.labels);
+  EXPECT_NE(few.labels, d.exact.labels);
+  EXPECT_THROW(idx.SetNprobe(33), ConfigError);
+}
+
+TEST(IvfGemm, IdenticalAcrossThreadCountsTilesBlocksAndBatches) {
+  const Data& d = TestData();
+  const SearchResult one = BuildAndSearch("ivf-gemm:64:8", 1), two = BuildAndSearch("ivf-gemm:64:8", 2);
+  EXPECT_EQ(one.labels, two.labels);
+  EXPECT_EQ(one.distances, two.distances);
+  IvfGemmOptions o{.nlist = 64, .nprobe = 8, .threads = 2, .query_tile = 37, .block_rows = 5, .block_cols = 16};
+  IvfGemmIndex small(kDim, o);
+  const SearchResult tiled = BuildAndSearch(small, d);
+  EXPECT_EQ(tiled.labels, one.labels);
+  EXPECT_EQ(tiled.distances, one.distances);
+  // Queries one at a time.
+  for (int64_t q = 0; q < 300; q += 23) {
+    const SearchResult single = small.Search(d.q.data() + q * kDim, 1, kK);
+    for (int j = 0; j < kK; ++j) {
+      EXPECT_EQ(single.label(0, j), one.label(q, j)) << "query " << q;
+      EXPECT_EQ(single.distance(0, j), one.distance(q, j)) << "query " << q;
+    }
+  }
+  // Another seed: other lists, same contract.
+  EXPECT_EQ(BuildAndSearch("ivf-gemm:64:8:seed=7", 1).labels, BuildAndSearch("ivf-gemm:64:8:seed=7", 2).labels);
+}
+
+TEST(IvfGemm, PadsRowsWhoseListsHoldFewerThanK) {
+  const std::vector<float> db = Clustered(40, 4, 3), q = Clustered(5, 4, 4);
+  auto idx = MakeIndex("ivf-gemm:8:1", kDim, 2);
+  idx->Add(db.data(), 40);
+  const int k = 30;
+  const SearchResult r = idx->Search(q.data(), 5, k);
+  for (int64_t i = 0; i < 5; ++i) {
+    int found = 0;
+    while (found < k && r.label(i, found) >= 0) ++found;
+    EXPECT_LT(found, k) << "query " << i;  // no list of 40 vectors in 8 lists holds 30
+    EXPECT_GE(found, 1) << "query " << i;
+    for (int j = found; j < k; ++j) {
+      EXPECT_EQ(r.label(i, j), -1);
+      EXPECT_EQ(r.distance(i, j), std::numeric_limits<float>::infinity());
+    }
+  }
+  EXPECT_EQ(idx->StorageBytes(), 40u * (kDim * 4 + 4 + 8) + 8u * (kDim * 4 + 4));
+}
+
+TEST(IvfGemmSpec, RoundTripsAndErrors) {
+  for (const char* s : {"ivf-gemm:128:4", "ivf-gemm:4096:32", "ivf-gemm:16:16:seed=3"})
+    EXPECT_EQ(MakeIndex(s, kDim)->name(), s);
+  EXPECT_EQ(MakeIndex("ivf-gemm:16:2:seed=42", kDim)->name(), "ivf-gemm:16:2");  // the default seed
+  for (const char* bad : {"ivf-gemm", "ivf-gemm:128", "ivf-gemm:4:8", "ivf-gemm:0:1", "ivf-gemm:x:1",
+                          "ivf-gemm:8:2:3", "ivf-gemm:8:2:seed=x", "ivf-gemm:8:-2"})
+  {
+    EXPECT_THROW(MakeIndex(bad, kDim), ConfigError) << bad;
+    EXPECT_THROW_WITH(MakeIndex(bad, kDim), bad);
+  }
+  auto idx = MakeIndex("ivf-gemm:128:4", kDim);
+  const std::vector<float> few = Clustered(50, 5, 3);
+  EXPECT_THROW(idx->Add(few.data(), 50), InputError);
+  EXPECT_THROW_WITH(idx->Add(few.data(), 50), "ivf-gemm:128:4", "50");
+  EXPECT_THROW(idx->Search(few.data(), 1, 0), ConfigError);
+}
+
+}  // namespace
+}  // namespace vpr

@@ -8,7 +8,8 @@
 // preset for the per-image stages, and descriptors drawn like whitened, L2-normalised SegVLAD descriptors
 // (places of ~40 segments, identity covariance) for index build and search. --quick uses small samples
 // (< 2 minutes); the default sizes take tens of minutes. Every stage prints a line when it starts and
-// long loops print progress at least every 10 s.
+// long loops print progress at least every 10 s. --search-only measures only the search stage (exact search
+// and the indexes, --index to choose them, --recall-queries to search only the first queries exactly).
 #include <cblas.h>
 
 #include <CLI/CLI.hpp>
@@ -26,6 +27,7 @@
 #include "describe/describer.h"
 #include "rank/rank.h"
 #include "search/index.h"
+#include "search/ivf_index.h"
 #include "synth/synth.h"
 #include "util/blas.h"
 #include "util/memory.h"
@@ -431,11 +433,11 @@ Work IndexWork(const std::string& spec, double n, double nq, double d) {
   for (size_t at = spec.find(':'); at != std::string::npos; at = spec.find(':', at + 1))
     p.push_back(std::atof(spec.c_str() + at + 1));
   const double log_n = std::log2(std::max(n, 2.0));
-  if (kind == "ivf-flat" || kind == "ivf-pq") {
-    const double nlist = p[0], nprobe = kind == "ivf-flat" ? p[1] : p[3];
+  if (kind == "ivf-flat" || kind == "ivf-pq" || kind == "ivf-gemm") {
+    const double nlist = p[0], nprobe = kind == "ivf-pq" ? p[3] : p[1];
     const double train = 10 * std::min(n, 64 * nlist) * nlist * d;  // seeded k-means on a sample
     const double list = n / nlist;
-    if (kind == "ivf-flat") return {train + n * nlist * d, nq * (nlist * d + nprobe * list * d)};
+    if (kind != "ivf-pq") return {train + n * nlist * d, nq * (nlist * d + nprobe * list * d)};
     const double m = p[1], ksub = std::pow(2.0, p[2]), rerank = p[4];
     return {train + n * nlist * d + 10 * std::min(n, 256 * ksub) * ksub * d + n * ksub * d,
             nq * (nlist * d + nprobe * ksub * m + nprobe * list * m + rerank * d)};
@@ -457,6 +459,7 @@ double FullStorage(const std::string& spec, double scaled) {
     p.push_back(std::atof(spec.c_str() + at + 1));
   const double n = kDbSegments, d = kComponents;
   if (spec.rfind("ivf-flat", 0) == 0) return n * (4 * d + 8) + p[0] * d * 4;
+  if (spec.rfind("ivf-gemm", 0) == 0) return n * (4 * d + 12) + p[0] * (d + 1) * 4;  // + norms
   if (spec.rfind("ivf-pq", 0) == 0) return n * (p[1] * p[2] / 8 + 8) + p[0] * d * 4 + std::pow(2.0, p[2]) * d * 4;
   return scaled;
 }
@@ -467,9 +470,73 @@ struct IndexRow {
   double full_build_s = 0, full_search_s = 0, full_storage = 0;     // projected to Pitts30K
 };
 
-// Exact search (flat) and each approximate index on n x d descriptors with nq queries, then projected.
-std::vector<IndexRow> MeasureSearch(int64_t n, int64_t nq, const std::vector<std::pair<std::string, std::string>>& specs,
-                                    const Rates& r, double* exact_full_s, double* rank_s) {
+// An ivf-gemm index built for the spec before (same lists, other NPROBE) is searched again with SetNprobe
+// instead of being rebuilt; its build time is the first one's.
+bool SameIvfLists(const std::string& a, const std::string& b) {
+  if (a.rfind("ivf-gemm:", 0) != 0 || b.rfind("ivf-gemm:", 0) != 0) return false;
+  const auto strip = [](std::string s) {  // "ivf-gemm:NLIST:NPROBE[:seed=N]" without NPROBE
+    const size_t p1 = s.find(':', 9), p2 = s.find(':', p1 + 1);
+    return s.substr(0, p1) + (p2 == std::string::npos ? "" : s.substr(p2));
+  };
+  return strip(a) == strip(b);
+}
+
+// An approximate index built on db (or reused, see SameIvfLists) and timed on all nq queries.
+IndexRow MeasureIndex(const std::string& spec, const std::string& full_spec, const std::vector<float>& db,
+                      const std::vector<float>& q, int64_t nq, const vpr::SearchResult& exact, const Rates& r,
+                      std::unique_ptr<vpr::Index>& last, std::string& last_spec, double& last_build_s) {
+  const int d = kComponents;
+  const int64_t n = int64_t(db.size()) / d;
+  IndexRow row{spec, full_spec};
+  if (last && SameIvfLists(last_spec, spec)) {
+    auto& ivf = dynamic_cast<vpr::IvfGemmIndex&>(*last);
+    ivf.SetNprobe(std::stoi(spec.substr(spec.find(':', 9) + 1)));  // the NPROBE field
+    row.build_s = last_build_s;
+    Say("index %s: the lists of %s, searching", spec.c_str(), last_spec.c_str());
+  } else {
+    last.reset();  // one copy of the database at a time
+    Say("index %s: building", spec.c_str());
+    const auto t = Clock::now();
+    last = vpr::MakeIndex(spec, d, r.threads);
+    {
+      vpr::Progress build("index build " + spec, 1);  // a line every 30 s in logs
+      last->Add(db.data(), n);
+    }
+    row.build_s = last_build_s = Since(t);
+    Say("index %s: built in %.1f s, searching", spec.c_str(), row.build_s);
+  }
+  last_spec = spec;
+  const auto* ivf = dynamic_cast<const vpr::IvfGemmIndex*>(last.get());
+  const int64_t scanned0 = ivf ? ivf->scanned_entries() : 0;
+  // The machine is shared: the bound of its products uses the sgemm rate measured right before the search.
+  const double sgemm_now = ivf ? GemmRate<float>(1024, 1024, 2048, r.threads) : r.sgemm;
+  const auto t = Clock::now();
+  const vpr::SearchResult res = vpr::SearchWithProgress(*last, q.data(), nq, kSearchK, 65536);
+  row.search_s = Since(t);
+  row.recall = Recall(res, exact);
+  row.storage = double(last->StorageBytes());
+  if (ivf) {  // its products: queries x centroids, then every probed list entry against its query
+    const double flops = 2.0 * d * (double(nq) * ivf->options().nlist + double(ivf->scanned_entries() - scanned0));
+    Say("index %s: %.1f GFLOP/s of products (%.3g GFLOP), %.2f of the sgemm rate %.1f GFLOP/s measured before it",
+        spec.c_str(), flops / row.search_s / 1e9, flops / 1e9, flops / row.search_s / 1e9 / sgemm_now, sgemm_now);
+    AddRow("search " + spec + " " + std::to_string(n) + " x " + std::to_string(nq), row.search_s,
+           flops / (sgemm_now * 1e9), "s", "its products at the sgemm rate measured before it");
+  }
+  const Work w = IndexWork(spec, double(n), double(nq), d), wf = IndexWork(full_spec, kDbSegments, kQuerySegments, d);
+  row.full_build_s = row.build_s * wf.build / w.build;
+  row.full_search_s = row.search_s * wf.search / w.search;
+  row.full_storage = FullStorage(full_spec, row.storage * kDbSegments / double(n));
+  Say("index %s: search %.2f s, recall@%d %.4f (%lld queries), storage %.1f MB; projected as %s: build %.0f s, "
+      "search %.0f s", spec.c_str(), row.search_s, kSearchK, row.recall, (long long)exact.nq, row.storage / 1e6,
+      full_spec.c_str(), row.full_build_s, row.full_search_s);
+  return row;
+}
+
+// Exact search (flat) of the first nr queries and each approximate index on n x d descriptors with nq
+// queries (recall on the first nr), then projected.
+std::vector<IndexRow> MeasureSearch(int64_t n, int64_t nq, int64_t nr,
+                                    const std::vector<std::pair<std::string, std::string>>& specs, const Rates& r,
+                                    double* exact_full_s, double* rank_s) {
   const int d = kComponents;
   Say("search: %lld database x %lld query descriptors, d = %d, k = %d", (long long)n, (long long)nq, d, kSearchK);
   const std::vector<float> db = Descriptors(n, d, n, 5, false, r.threads);
@@ -480,22 +547,23 @@ std::vector<IndexRow> MeasureSearch(int64_t n, int64_t nq, const std::vector<std
   flat->Add(db.data(), n);
   const double flat_build = Since(t);
   t = Clock::now();
-  const vpr::SearchResult exact = vpr::SearchWithProgress(*flat, q.data(), nq, kSearchK);
+  const vpr::SearchResult exact = vpr::SearchWithProgress(*flat, q.data(), nr, kSearchK);
   const double flat_search = Since(t);
-  const double bound = 2.0 * double(n) * double(nq) * d / (r.sgemm * 1e9);
-  AddRow("exact search " + std::to_string(n) + " x " + std::to_string(nq), flat_search, bound, "s", "sgemm");
-  const double scale = kDbSegments / double(n) * kQuerySegments / double(nq);
+  flat.reset();
+  const double bound = 2.0 * double(n) * double(nr) * d / (r.sgemm * 1e9);
+  AddRow("exact search " + std::to_string(n) + " x " + std::to_string(nr), flat_search, bound, "s", "sgemm");
+  const double scale = kDbSegments / double(n) * kQuerySegments / double(nr);
   *exact_full_s = flat_search * scale + flat_build * kDbSegments / double(n);
   AddRow("exact search 871K x 592K (projected)", flat_search * scale, bound * scale, "s", "sgemm, 1.06e15 flop");
   // Ranking: query images of 87 segments, database images of 87.
   vpr::SegmentMatches m;
-  m.rows = nq;
+  m.rows = nr;
   m.k = kSearchK;
   m.labels = exact.labels;
   m.distances = exact.distances;
   std::vector<int64_t> offsets, image_of(static_cast<size_t>(n));
-  for (int64_t i = 0; i <= nq; i += 87) offsets.push_back(i);
-  if (offsets.back() != nq) offsets.push_back(nq);
+  for (int64_t i = 0; i <= nr; i += 87) offsets.push_back(i);
+  if (offsets.back() != nr) offsets.push_back(nr);
   for (int64_t i = 0; i < n; ++i) image_of[i] = i / 87;
   t = Clock::now();
   vpr::RankImages(m, offsets, image_of, vpr::RankingOptions{});
@@ -503,31 +571,11 @@ std::vector<IndexRow> MeasureSearch(int64_t n, int64_t nq, const std::vector<std
   AddRow("ranking (simw, K' = 50)", 1e3 * *rank_s, 1e3 * 87.0 * kSearchK * 16 / (r.memcpy_gbs * 1e9), "ms/query",
          "one pass over its matches");
   std::vector<IndexRow> rows;
-  for (const auto& [spec, full_spec] : specs) {
-    IndexRow row{spec, full_spec};
-    Say("index %s: building", spec.c_str());
-    t = Clock::now();
-    auto idx = vpr::MakeIndex(spec, d, r.threads);
-    {
-      vpr::Progress build("index build " + spec, 1);  // a line every 30 s in logs
-      idx->Add(db.data(), n);
-    }
-    row.build_s = Since(t);
-    Say("index %s: built in %.1f s, searching", spec.c_str(), row.build_s);
-    t = Clock::now();
-    const vpr::SearchResult res = vpr::SearchWithProgress(*idx, q.data(), nq, kSearchK);
-    row.search_s = Since(t);
-    row.recall = Recall(res, exact);
-    row.storage = double(idx->StorageBytes());
-    const Work w = IndexWork(spec, double(n), double(nq), d), wf = IndexWork(full_spec, kDbSegments, kQuerySegments, d);
-    row.full_build_s = row.build_s * wf.build / w.build;
-    row.full_search_s = row.search_s * wf.search / w.search;
-    row.full_storage = FullStorage(full_spec, row.storage * kDbSegments / double(n));
-    Say("index %s: search %.2f s, recall@%d %.4f, storage %.1f MB; projected as %s: build %.0f s, search %.0f s",
-        spec.c_str(), row.search_s, kSearchK, row.recall, row.storage / 1e6, full_spec.c_str(), row.full_build_s,
-        row.full_search_s);
-    rows.push_back(row);
-  }
+  std::unique_ptr<vpr::Index> last;
+  std::string last_spec;
+  double last_build_s = 0;
+  for (const auto& [spec, full_spec] : specs)
+    rows.push_back(MeasureIndex(spec, full_spec, db, q, nq, exact, r, last, last_spec, last_build_s));
   return rows;
 }
 
@@ -548,34 +596,20 @@ void PrintTables(const Rates& r, const std::vector<IndexRow>& idx) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  CLI::App app{"bench_scale: every stage of a Pitts30K cell vs its bound, and the projected cell time"};
-  bool quick = false, read_only = false;
-  int threads = 0, images = 0;
-  int64_t db = 0, queries = 0;
-  std::string data = "/tmp/vprbench-bench-scale";
-  app.add_flag("--quick", quick, "Small samples (under 2 minutes)");
-  app.add_flag("--read-only", read_only, "Only the read stage (synthesis, then reading every image once)");
-  app.add_option("--threads", threads, "Threads (default: all cores)");
-  app.add_option("--images", images, "Images for the per-image stages (default 200, --quick 12)");
-  app.add_option("--db", db, "Database descriptors for the search stage (default 871000, --quick 10000)");
-  app.add_option("--queries", queries, "Query descriptors searched (default 20000, --quick 1000)");
-  app.add_option("--data", data, "Folder for the synthetic caches (removed at exit)");
-  CLI11_PARSE(app, argc, argv);
-  vpr::KeepFreedMemory();
-  threads = vpr::ResolveThreads(threads);
-  if (images == 0) images = quick ? 8 : 200;
-  if (db == 0) db = quick ? 10000 : 871000;
-  if (queries == 0) queries = quick ? 1000 : 20000;
-  const Rates rates = MeasureRates(threads);
+struct ImageStages {
+  double pipe_fact = 0, pipe_raw = 0, fit_s = 0;  // s/image (factorised describe, PCA sampling), s
+};
 
+// Every stage before the search: read, regions, assignment, aggregation, projection, describe, PCA fit.
+ImageStages MeasureImageStages(int images, const std::string& data, const Rates& rates, bool quick, bool read_only) {
+  const int threads = rates.threads;
   World w = MakeWorld(images, data);
   const double read_s = ReadAll(w);
   AddRow("read (masks + features)", 1e3 * read_s, 1e3 * w.bytes_per_image / (rates.memcpy_gbs * 1e9), "ms/image",
          "its bytes at memcpy rate");
   if (read_only) {
     vpr::fs::remove_all(data);
-    return 0;
+    return {};
   }
   const vpr::Vocabulary vocab = vpr::Vocabulary::Load(w.sum.paths.vocabulary);
   const vpr::PcaModel pca = RandomPca(int64_t(kClusters) * kDim, kComponents);
@@ -588,8 +622,9 @@ int main(int argc, char** argv) {
   const vpr::ImageDescriber d_direct(direct, grid, &vocab, &pca, kDim), d_fact(fact, grid, &vocab, &pca, kDim);
   const auto [segments, patches] = MeasureStages(w, rates, d_direct, vocab, pca);
   Say("pipeline throughput on %d threads (read + describe + project, groups of 4)", threads);
+  ImageStages st;
   const double pipe_direct = PipelineThroughput(w, d_direct, threads);
-  const double pipe_fact = PipelineThroughput(w, d_fact, threads);
+  st.pipe_fact = PipelineThroughput(w, d_fact, threads);
   // Bounds on all threads: the bytes read at memcpy rate over the threads, the assignment at the sgemm rate,
   // the VLAD + PCA (direct) or factorised products at the dgemm rate.
   const Rates now = MeasureRates(threads);
@@ -603,12 +638,12 @@ int main(int argc, char** argv) {
           (now.dgemm * 1e9);
   AddRow("describe, pipeline, direct f64 (all threads)", 1e3 * pipe_direct, 1e3 * b_direct, "ms/image",
          "read at memcpy / threads + products at the all-thread rates");
-  AddRow("describe, pipeline, factorised f64 (all threads)", 1e3 * pipe_fact, 1e3 * b_fact, "ms/image",
+  AddRow("describe, pipeline, factorised f64 (all threads)", 1e3 * st.pipe_fact, 1e3 * b_fact, "ms/image",
          "read at memcpy / threads + products at the all-thread rates");
   // The PCA training sample describes every database image without PCA (SPEC 1.4's per-image ratio).
   const vpr::ImageDescriber d_raw(direct, grid, &vocab, nullptr, kDim);
-  const double pipe_raw = PipelineThroughput(w, d_raw, threads);
-  AddRow("PCA sampling (describe without PCA, all threads)", 1e3 * pipe_raw,
+  st.pipe_raw = PipelineThroughput(w, d_raw, threads);
+  AddRow("PCA sampling (describe without PCA, all threads)", 1e3 * st.pipe_raw,
          1e3 * (io + assign + 2 * segments * patches * kDim / (now.dgemm * 1e9)), "ms/image",
          "read at memcpy / threads + assignment + VLAD at the all-thread rates");
   w = World{};
@@ -616,26 +651,83 @@ int main(int argc, char** argv) {
 
   // Rates again right before each of the last stages (the machine is shared; they drift during a run).
   const Rates fit_rates = MeasureRates(threads);
-  const double fit_s =
+  st.fit_s =
       quick ? MeasureFit(2048, 8192, 128, fit_rates) : MeasureFit(8192, int64_t(kFitDim), kComponents, fit_rates);
-  // Each approximate index measured on the sample, projected as the spec it stands for at full size (the
-  // same fraction of inverted lists probed; IndexWork accounts for the longer lists); at full size measured
-  // as itself.
+  return st;
+}
+
+// The indexes measured, each as (spec on the sample, spec it stands for at full size). On a small sample
+// the faiss indexes probe the same fraction of lists as at full size; ivf-gemm keeps the list length
+// (~213 entries at 4,096 lists, ~106 at 8,192) and NPROBE of its full-size spec, so its list products have
+// about the full-size shapes (~350 queries per list on 1,000 queries, ~256 at full size in tiles of 65,536;
+// blocks of at most 256), and the cost model scales mostly the coarse assignment. At full size each is
+// measured as itself; a sample's recall probes a far larger fraction of the lists than its full-size spec.
+std::vector<std::pair<std::string, std::string>> DefaultSpecs(int64_t db) {
   std::vector<std::pair<std::string, std::string>> specs;
   if (db < 200000)
     specs = {{"ivf-flat:128:8", "ivf-flat:1024:64"},
              {"ivf-pq:128:64:8:8:200", "ivf-pq:1024:64:8:64:200"},
              {"hnsw:16:40:64", "hnsw:16:40:64"},
-             {"flann-kmeans:32:5:256", "flann-kmeans:32:5:256"}};
+             {"flann-kmeans:32:5:256", "flann-kmeans:32:5:256"},
+             {"ivf-gemm:" + std::to_string(std::max<int64_t>(1, db / 213)) + ":16", "ivf-gemm:4096:16"},
+             {"ivf-gemm:" + std::to_string(std::max<int64_t>(1, db / 213)) + ":32", "ivf-gemm:4096:32"},
+             {"ivf-gemm:" + std::to_string(std::max<int64_t>(1, db / 106)) + ":32", "ivf-gemm:8192:32"}};
   else
-    specs = {{"ivf-pq:1024:64:8:32:100", "ivf-pq:1024:64:8:32:100"}, {"ivf-flat:1024:64", "ivf-flat:1024:64"}};
-  if (!vpr::HaveFaiss()) specs.clear();
+    specs = {{"ivf-gemm:4096:16", "ivf-gemm:4096:16"}, {"ivf-gemm:4096:32", "ivf-gemm:4096:32"},
+             {"ivf-gemm:8192:32", "ivf-gemm:8192:32"}, {"ivf-pq:1024:64:8:32:100", "ivf-pq:1024:64:8:32:100"},
+             {"ivf-flat:1024:64", "ivf-flat:1024:64"}};
+  if (!vpr::HaveFaiss())
+    std::erase_if(specs, [](const auto& s) { return s.first.rfind("ivf-gemm", 0) != 0; });
+  return specs;
+}
+
+int main(int argc, char** argv) {
+  CLI::App app{"bench_scale: every stage of a Pitts30K cell vs its bound, and the projected cell time"};
+  bool quick = false, search_only = false, read_only = false;
+  int threads = 0, images = 0;
+  int64_t db = 0, queries = 0, recall_queries = 0;
+  std::vector<std::string> index_specs;
+  std::string data = "/tmp/vprbench-bench-scale";
+  app.add_flag("--quick", quick, "Small samples (under 2 minutes)");
+  app.add_flag("--search-only", search_only, "Only the search stage (exact and the indexes)");
+  app.add_flag("--read-only", read_only, "Only the read stage (synthesis, then reading every image once)");
+  app.add_option("--threads", threads, "Threads (default: all cores)");
+  app.add_option("--images", images, "Images for the per-image stages (default 200, --quick 12)");
+  app.add_option("--db", db, "Database descriptors for the search stage (default 871000, --quick 10000)");
+  app.add_option("--queries", queries, "Query descriptors searched (default 20000, --quick 1000)");
+  app.add_option("--recall-queries", recall_queries,
+                 "Queries searched exactly, for the recall and the exact projection (default: all)");
+  app.add_option("--index", index_specs,
+                 "Index to measure, SPEC or SPEC/FULL_SPEC (the full-size spec it stands for); repeatable "
+                 "(default: a built-in list)");
+  app.add_option("--data", data, "Folder for the synthetic caches (removed at exit)");
+  CLI11_PARSE(app, argc, argv);
+  vpr::KeepFreedMemory();
+  threads = vpr::ResolveThreads(threads);
+  if (images == 0) images = quick ? 8 : 200;
+  if (db == 0) db = quick ? 10000 : 871000;
+  if (queries == 0) queries = quick ? 1000 : 20000;
+  if (recall_queries <= 0 || recall_queries > queries) recall_queries = queries;
+  const Rates rates = MeasureRates(threads);
+  const ImageStages st = search_only ? ImageStages{} : MeasureImageStages(images, data, rates, quick, read_only);
+  if (read_only) {
+    PrintTables(rates, {});
+    return 0;
+  }
+
+  std::vector<std::pair<std::string, std::string>> specs;
+  for (const std::string& s : index_specs) {
+    const size_t slash = s.find('/');
+    specs.emplace_back(s.substr(0, slash), slash == std::string::npos ? s : s.substr(slash + 1));
+  }
+  if (index_specs.empty()) specs = DefaultSpecs(db);
   double exact_s = 0, rank_s = 0;
-  const std::vector<IndexRow> idx = MeasureSearch(db, queries, specs, MeasureRates(threads), &exact_s, &rank_s);
+  const std::vector<IndexRow> idx =
+      MeasureSearch(db, queries, recall_queries, specs, MeasureRates(threads), &exact_s, &rank_s);
   PrintTables(rates, idx);
 
-  const double images_s = (kDbImages + kQueryImages) * pipe_fact + kDbImages * pipe_raw;
-  const double common = images_s + fit_s + kQueryImages * rank_s;
+  const double images_s = (kDbImages + kQueryImages) * st.pipe_fact + kDbImages * st.pipe_raw;
+  const double common = images_s + st.fit_s + kQueryImages * rank_s;
   double approx_s = exact_s;
   std::string approx_name = "none meets recall 0.9: exact";
   for (const IndexRow& x : idx)
@@ -644,9 +736,10 @@ int main(int argc, char** argv) {
       approx_name = x.full_spec;
     }
   std::printf("\ncell: describe %.0f s (%.0f images x %.1f ms + PCA sampling %.0f x %.1f ms), PCA fit %.0f s, "
-              "ranking %.0f s, exact search %.0f s, best approximate index (recall >= 0.9): %s, %.0f s\n",
-              images_s, kDbImages + kQueryImages, 1e3 * pipe_fact, kDbImages, 1e3 * pipe_raw, fit_s,
-              kQueryImages * rank_s, exact_s, approx_name.c_str(), approx_s);
+              "ranking %.0f s, exact search %.0f s, best approximate index (recall >= 0.9): %s, %.0f s%s\n",
+              images_s, kDbImages + kQueryImages, 1e3 * st.pipe_fact, kDbImages, 1e3 * st.pipe_raw, st.fit_s,
+              kQueryImages * rank_s, exact_s, approx_name.c_str(), approx_s,
+              search_only ? " (--search-only: describe and PCA fit not measured, counted as 0)" : "");
   std::printf("projected Pitts30K cell: %.1f min (approximate index), %.1f min (exact search)\n",
               (common + approx_s) / 60, (common + exact_s) / 60);
   return 0;

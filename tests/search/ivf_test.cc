@@ -9,6 +9,7 @@
 #include <random>
 #include <vector>
 
+#include "search/approx_support.h"
 #include "search/index.h"
 #include "search/ivf_index.h"
 #include "test_support.h"
@@ -17,37 +18,11 @@
 namespace vpr {
 namespace {
 
-constexpr int kDim = 64, kK = 10;
+using approx_test::kDim;
+constexpr int kK = 10;
 
-// Unit rows around `places` Gaussian centres (like whitened, L2-normalised segment descriptors).
-std::vector<float> Clustered(int64_t n, int places, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<float> g(0.0f, 1.0f);
-  std::vector<float> centres(static_cast<size_t>(places) * kDim);
-  std::mt19937 crng(7);
-  for (float& c : centres) c = g(crng);
-  std::vector<float> x(static_cast<size_t>(n) * kDim);
-  for (int64_t i = 0; i < n; ++i) {
-    const float* c = centres.data() + (rng() % places) * kDim;
-    double ss = 0;
-    for (int j = 0; j < kDim; ++j) {
-      x[i * kDim + j] = c[j] + 0.6f * g(rng);
-      ss += double{x[i * kDim + j]} * x[i * kDim + j];
-    }
-    for (int j = 0; j < kDim; ++j) x[i * kDim + j] /= static_cast<float>(std::sqrt(ss));
-  }
-  return x;
-}
-
-double Recall(const SearchResult& a, const SearchResult& exact) {
-  double hit = 0;
-  for (int64_t q = 0; q < exact.nq; ++q) {
-    std::vector<int64_t> e(exact.labels.begin() + q * exact.k, exact.labels.begin() + (q + 1) * exact.k);
-    std::sort(e.begin(), e.end());
-    for (int j = 0; j < a.k; ++j) hit += std::binary_search(e.begin(), e.end(), a.label(q, j));
-  }
-  return hit / static_cast<double>(exact.nq * exact.k);
-}
+using approx_test::Clustered;
+using approx_test::Recall;
 
 struct Data {
   std::vector<float> db, q;

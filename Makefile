@@ -48,8 +48,8 @@ test: build
 
 # libFuzzer targets (fuzz/, docs/robustness.md) in $(FUZZ_BUILD)/, built with clang-14, ASan and UBSan.
 # `make fuzz` runs each target for FUZZ_SECONDS; `make fuzz-smoke` (part of `make test`) a fixed number of
-# seeded (FUZZ_SEED) executions per target (fuzz/run.sh: about 15 s each), so every machine tries the same
-# inputs and a finding does not come and go with the machine's speed.
+# seeded (FUZZ_SEED) executions per target (fuzz/run.sh: about 15 s each), so a loaded machine tries as many
+# inputs as a fast one (libFuzzer's runs are not bit-reproducible even with a seed: which inputs differs).
 FUZZ_BUILD      ?= build-fuzz
 FUZZ_SECONDS    ?= 300
 FUZZ_SMOKE_RUNS ?= smoke

@@ -3,9 +3,9 @@
 # -DVPRBENCH_FUZZ=ON) for SECONDS each, seeded with FUZZ_SEED (default 1), at most RUNS executions each
 # (-1 = no cap), on a fresh corpus made from the seeds (tests/data, datasets/, experiments/ and
 # fuzz_make_seeds). RUNS=smoke: a fixed number of executions per target, sized to take about 15 s each on a
-# 2-core machine, so that the smoke run of `make test` explores the same inputs on every machine (a time cap
-# would make it explore more or fewer, and a finding appear or not with the machine's load); SECONDS is then
-# only a safety cap. A finding (crash, sanitizer report, leak, timeout, out-of-memory) fails the run; the target
+# 2-core machine, so that the smoke run of `make test` tries as many inputs on a loaded machine as on a fast one
+# (a time cap made it try far fewer under load); SECONDS is then only a safety cap. Which inputs still varies
+# from run to run: libFuzzer is not bit-reproducible even with a fixed seed. A finding (crash, sanitizer report, leak, timeout, out-of-memory) fails the run; the target
 # and the input file are named. Prints one line per target: executions, corpus size, findings.
 # FUZZ_TARGETS="pickle npy" limits the targets; FUZZ_KEEP=1 keeps the work folder.
 set -u

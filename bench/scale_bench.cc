@@ -357,7 +357,7 @@ double MeasureFit(int64_t n, int64_t d, int64_t k, const Rates& r) {
   o.n_components = k;
   o.solver = vpr::PcaSolver::kBlockKrylov;
   o.threads = r.threads;
-  const int64_t b = k + 10;  // auto oversamples of block-krylov
+  const int64_t p = vpr::RequestedOversamples(o, vpr::PcaSolver::kBlockKrylov), b = k + p;
   Say("PCA fit %lld x %lld -> %lld (block-krylov, b = %lld, s = %d, q = %d)", (long long)n, (long long)d,
       (long long)k, (long long)b, o.krylov_start_iterations, o.krylov_depth);
   std::vector<float> x(size_t(n) * d);
@@ -370,7 +370,7 @@ double MeasureFit(int64_t n, int64_t d, int64_t k, const Rates& r) {
   vpr::FitPca(x.data(), n, d, o, &rep);
   const double sec = Since(t);
   const auto cost = [&](double nn, double dd, double kk) {
-    return BlockKrylovFitCost(nn, dd, kk, double(kk + 10), o.krylov_start_iterations, o.krylov_depth);
+    return BlockKrylovFitCost(nn, dd, kk, kk + double(p), o.krylov_start_iterations, o.krylov_depth);
   };
   const double bound = FitBound(cost(double(n), double(d), double(k)), r);
   AddRow("PCA fit " + std::to_string(n) + " x " + std::to_string(d) + " -> " + std::to_string(k), sec, bound, "s",

@@ -508,6 +508,22 @@ void PcaFitOptions::Check() const {
     ThrowConfig("pca.exact_max_dim = {}: expected 0..{}", exact_max_dim, kExactHardLimit);
 }
 
+PcaSolver ResolvePcaSolver(const PcaFitOptions& o, int64_t n, int64_t d) {
+  const bool exact = o.solver == PcaSolver::kExact || o.solver == PcaSolver::kExactGram ||
+                     o.solver == PcaSolver::kExactCovariance ||
+                     (o.solver == PcaSolver::kAuto && std::min(n, d) <= o.exact_max_dim);
+  if (exact)
+    return o.solver == PcaSolver::kExactGram || (o.solver != PcaSolver::kExactCovariance && n <= d)
+               ? PcaSolver::kExactGram
+               : PcaSolver::kExactCovariance;
+  return o.solver == PcaSolver::kRandomized ? PcaSolver::kRandomized : PcaSolver::kBlockKrylov;
+}
+
+int64_t RequestedOversamples(const PcaFitOptions& o, PcaSolver resolved) {
+  if (o.oversamples >= 0) return o.oversamples;
+  return resolved == PcaSolver::kRandomized ? std::max<int64_t>(10, o.n_components) : 10;
+}
+
 PcaModel FitPca(float* X, int64_t n, int64_t d, const PcaFitOptions& o, PcaFitReport* report) {
   o.Check();
   if (!X) Throw("FitPca: null data buffer");
@@ -516,15 +532,14 @@ PcaModel FitPca(float* X, int64_t n, int64_t d, const PcaFitOptions& o, PcaFitRe
   const int64_t k = o.n_components, mn = std::min(n, d);
   if (k > mn)
     ThrowConfig("pca.n_components = {} exceeds min(n_samples, n_features) = min({}, {}) = {}", k, n, d, mn);
-  const bool exact = o.solver == PcaSolver::kExact || o.solver == PcaSolver::kExactGram ||
-                     o.solver == PcaSolver::kExactCovariance || (o.solver == PcaSolver::kAuto && mn <= o.exact_max_dim);
-  const bool gram = o.solver == PcaSolver::kExactGram || (o.solver != PcaSolver::kExactCovariance && n <= d);
+  const PcaSolver solver = ResolvePcaSolver(o, n, d);
+  const bool gram = solver == PcaSolver::kExactGram, exact = gram || solver == PcaSolver::kExactCovariance;
   const int64_t exact_dim = gram ? n : d;
   if (exact && exact_dim > kExactHardLimit)
     ThrowConfig("pca.solver = '{}' needs a float64 {} x {} {} matrix (n_samples = {}, n_features = {}); the limit is "
                 "{}: use 'block-krylov' or 'randomized'",
                 EnumName(o.solver), exact_dim, exact_dim, gram ? "Gram" : "covariance", n, d, kExactHardLimit);
-  const bool randomized = o.solver == PcaSolver::kRandomized;  // auto at scale: block-krylov
+  const bool randomized = solver == PcaSolver::kRandomized;
   const int threads = ResolveThreads(o.threads);
   // BLAS and LAPACK run single-threaded; parallelism comes from our fixed partitions (DetGemm, ForChunks), so
   // the model is bitwise the same at any thread count.
@@ -581,8 +596,7 @@ PcaModel FitPca(float* X, int64_t n, int64_t d, const PcaFitOptions& o, PcaFitRe
     rep.solver = gram ? "exact-gram" : "exact-covariance";
     svd = gram ? ExactGram(X, n, d, k, threads, timer) : ExactCovariance(X, n, d, k, threads, timer);
   } else if (randomized) {
-    int64_t p = o.oversamples >= 0 ? o.oversamples : std::max<int64_t>(10, k);
-    p = std::min(p, mn - k);
+    const int64_t p = std::min(RequestedOversamples(o, solver), mn - k);
     rep.solver = "randomized";
     rep.oversamples = p;
     rep.power_iterations = o.power_iterations;
@@ -590,7 +604,7 @@ PcaModel FitPca(float* X, int64_t n, int64_t d, const PcaFitOptions& o, PcaFitRe
   } else {
     // Block b = k + p, depth q, clamped so that the (q + 1) b dimensional basis fits in min(n, d): the
     // oversampling is cut first (depth matters more for accuracy), then the depth.
-    int64_t p = std::min(o.oversamples >= 0 ? o.oversamples : int64_t{10}, mn - k);
+    int64_t p = std::min(RequestedOversamples(o, solver), mn - k);
     if ((o.krylov_depth + 1) * (k + p) > mn) p = std::max<int64_t>(0, mn / (o.krylov_depth + 1) - k);
     const int q = static_cast<int>(std::min<int64_t>(o.krylov_depth, mn / (k + p) - 1));
     rep.solver = "block-krylov";

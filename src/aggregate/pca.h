@@ -163,6 +163,14 @@ struct PcaFitReport {
   std::vector<std::pair<std::string, double>> stage_seconds;  // in execution order
 };
 
+// The solver FitPca uses on n x d data: kExactGram (n <= d) or kExactCovariance for the exact solvers and for
+// auto when min(n, d) <= exact_max_dim, kBlockKrylov for auto above it, kRandomized or kBlockKrylov as asked.
+// The one place that resolves `auto` (the memory estimate asks it too).
+PcaSolver ResolvePcaSolver(const PcaFitOptions& o, int64_t n, int64_t d);
+// Oversamples p a solver asks for before FitPca clamps them to the data: o.oversamples, or its auto value
+// (randomized: max(10, k); block-krylov: 10).
+int64_t RequestedOversamples(const PcaFitOptions& o, PcaSolver resolved);
+
 // X: n x d row-major float32 (float32 is what the reference fits on). X is CENTRED IN PLACE (X -= mean_):
 // reusing the caller's buffer is what lets 50,000 x 49,152 (9.8 GB) fit in 24 GB. Throws InputError for
 // non-finite values (naming row and column), Error when the centred data have fewer than n_components

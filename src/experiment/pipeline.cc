@@ -1042,16 +1042,14 @@ MemoryEstimate EstimateMemory(const Run& r) {
     add(kFit, fmt::format("training matrix {} x {} float32", Count(n), Count(raw_dim)), 4.0 * n * raw_dim);
     const int64_t small = std::min(n, raw_dim);
     const PcaFitOptions& fo = r.cfg.pca.fit;
-    const bool exact = fo.solver == PcaSolver::kExact || fo.solver == PcaSolver::kExactGram ||
-                       fo.solver == PcaSolver::kExactCovariance ||
-                       (fo.solver == PcaSolver::kAuto && small <= fo.exact_max_dim);
-    if (exact) {
+    const PcaSolver solver = ResolvePcaSolver(fo, n, raw_dim);
+    if (solver == PcaSolver::kExactGram || solver == PcaSolver::kExactCovariance) {
       add(kFit, fmt::format("exact solver {} x {} float64 (x2)", Count(small), Count(small)), 16.0 * small * small);
-    } else if (fo.solver == PcaSolver::kRandomized) {
+    } else if (solver == PcaSolver::kRandomized) {
       add(kFit, fmt::format("randomized solver ({} + {}) x {} float64 (x2)", Count(n), Count(raw_dim), Count(2 * k)),
           16.0 * (n + raw_dim) * 2 * k);
     } else {  // block-krylov (auto at scale): its float32 basis Q and B^T = X^T Q, (q + 1) b columns each
-      const int64_t cols = (fo.krylov_depth + 1) * (k + (fo.oversamples >= 0 ? fo.oversamples : 10));
+      const int64_t cols = (fo.krylov_depth + 1) * (k + RequestedOversamples(fo, solver));
       add(kFit, fmt::format("block-Krylov basis ({} + {}) x {} float32", Count(n), Count(raw_dim), Count(cols)),
           4.0 * (n + raw_dim) * cols);
     }

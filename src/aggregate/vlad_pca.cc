@@ -3,6 +3,7 @@
 #include <cblas.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include "util/blas.h"
@@ -23,10 +24,57 @@ inline void Gemm(CBLAS_TRANSPOSE tb, int m, int n, int k, const float* a, int ld
 
 constexpr double kEps = 1e-12;  // F.normalize's eps, as HardVlad
 
-// Patches of each cluster of every image of a group, and where each (image, cluster) block starts among the
-// rows of its cluster: cluster k's rows are image 0's patches of cluster k, then image 1's, ...
+// Patches of one image in exactly the same regions and of the same cluster form an atom: every block V_sk
+// is a sum of whole atoms, so an atom's residuals are summed once and projected once (A x D x d instead of
+// N x D x d; SAM's masks and order-o expansion leave a few hundred atoms of ~1,500 patches). Patches in no
+// region are left out: they add to no block.
+struct Atoms {
+  std::vector<int> label;   // [A], ascending
+  std::vector<int> member;  // [A]: one of its patches (the atom's region membership)
+  std::vector<int> offset;  // [A + 1] into patches
+  std::vector<int> patches; // atom by atom, ascending within one
+};
+
+Atoms FindAtoms(const AssignedFeatures& a, const RegionSet& regions) {
+  const int N = a.num_patches, S = regions.rows(), W = (S + 63) / 64;
+  // Each patch's column of the region matrix, as W words.
+  std::vector<uint64_t> col(static_cast<size_t>(N) * W, 0);
+  for (int s = 0; s < S; ++s) {
+    const uint64_t* row = regions.Row(s);
+    for (int w = 0; w < regions.words_per_row(); ++w)
+      for (uint64_t bits = row[w]; bits != 0; bits &= bits - 1) {
+        const int p = w * 64 + std::countr_zero(bits);
+        col[static_cast<size_t>(p) * W + s / 64] |= uint64_t{1} << (s % 64);
+      }
+  }
+  std::vector<int> order;
+  for (int p = 0; p < N; ++p)
+    if (std::any_of(col.begin() + int64_t{p} * W, col.begin() + int64_t{p + 1} * W, [](uint64_t x) { return x; }))
+      order.push_back(p);
+  auto key_less = [&](int p, int q) {
+    if (a.labels[p] != a.labels[q]) return a.labels[p] < a.labels[q];
+    return std::lexicographical_compare(col.begin() + int64_t{p} * W, col.begin() + int64_t{p + 1} * W,
+                                        col.begin() + int64_t{q} * W, col.begin() + int64_t{q + 1} * W);
+  };
+  std::stable_sort(order.begin(), order.end(), key_less);  // stable: ascending patches within an atom
+  Atoms at;
+  at.patches = order;
+  for (size_t j = 0; j < order.size(); ++j) {
+    if (j == 0 || key_less(order[j - 1], order[j])) {
+      at.label.push_back(a.labels[order[j]]);
+      at.member.push_back(order[j]);
+      at.offset.push_back(static_cast<int>(j));
+    }
+  }
+  at.offset.push_back(static_cast<int>(order.size()));
+  return at;
+}
+
+// The atoms of each cluster of every image of a group, and where each (image, cluster) block starts among
+// the rows of its cluster: cluster k's rows are image 0's atoms of cluster k, then image 1's, ...
 struct GroupLayout {
-  std::vector<std::vector<int>> members;  // [image * C + k]: patch indices, ascending
+  std::vector<Atoms> atoms;               // [image]
+  std::vector<std::vector<int>> members;  // [image * C + k]: atom indices of the image, ascending
   std::vector<int64_t> start;             // [image * C + k]
   std::vector<int64_t> rows;              // [k]
 };
@@ -46,7 +94,9 @@ GroupLayout Layout(const std::vector<FactorisedVladInput>& images, int C, int D)
     if (in.regions->cols() != a.num_patches)
       Throw("FactorisedVladProjector: image {}: regions have {} columns but the feature grid has {} patches", i,
             in.regions->cols(), a.num_patches);
-    for (int p = 0; p < a.num_patches; ++p) g.members[i * C + a.labels[p]].push_back(p);
+    g.atoms.push_back(FindAtoms(a, *in.regions));
+    const Atoms& at = g.atoms.back();
+    for (size_t j = 0; j < at.label.size(); ++j) g.members[i * C + at.label[j]].push_back(static_cast<int>(j));
   }
   for (int k = 0; k < C; ++k)
     for (size_t i = 0; i < images.size(); ++i) {
@@ -54,6 +104,26 @@ GroupLayout Layout(const std::vector<FactorisedVladInput>& images, int C, int D)
       g.rows[k] += static_cast<int64_t>(g.members[i * C + k].size());
     }
   return g;
+}
+
+// Row j of dst: the sum of atom j's residual rows, accumulated in float64 (a single patch is copied).
+template <typename T>
+void SumAtoms(const Atoms& at, const std::vector<int>& ids, const float* res, int D, T* dst) {
+  std::vector<double> acc(static_cast<size_t>(D));
+  for (size_t j = 0; j < ids.size(); ++j) {
+    const int b = at.offset[ids[j]], e = at.offset[ids[j] + 1];
+    T* out = dst + static_cast<int64_t>(j) * D;
+    if (e - b == 1) {
+      std::copy_n(res + static_cast<int64_t>(at.patches[b]) * D, D, out);
+      continue;
+    }
+    std::fill(acc.begin(), acc.end(), 0.0);
+    for (int t = b; t < e; ++t) {
+      const float* r = res + static_cast<int64_t>(at.patches[t]) * D;
+      for (int d = 0; d < D; ++d) acc[d] += r[d];
+    }
+    std::copy(acc.begin(), acc.end(), out);
+  }
 }
 
 }  // namespace
@@ -79,10 +149,14 @@ FactorisedVladProjector::FactorisedVladProjector(const PcaModel& model, int num_
   }
 }
 
-double FactorisedVladProjector::Flops(int64_t patches, int64_t regions, int dim, int num_clusters,
+int64_t FactorisedVladProjector::CountAtoms(const AssignedFeatures& assigned, const RegionSet& regions) {
+  return static_cast<int64_t>(FindAtoms(assigned, regions).label.size());
+}
+
+double FactorisedVladProjector::Flops(int64_t atoms, int64_t regions, int dim, int num_clusters,
                                       int64_t components) {
-  const double n = static_cast<double>(patches);
-  return 2.0 * n * dim * components                 // per-patch projected residuals
+  const double n = static_cast<double>(atoms);
+  return 2.0 * n * dim * components                 // per-atom projected residuals
          + 2.0 * n * n / num_clusters * dim         // Gram matrices (balanced clusters)
          + 2.0 * static_cast<double>(regions) * n * components;  // regions x projected residuals
 }
@@ -110,13 +184,9 @@ void FactorisedVladProjector::ApplyImpl(const T* w, const std::vector<Factorised
   for (int k = 0; k < C; ++k) {
     if (g.rows[k] == 0) continue;
     r.resize(static_cast<size_t>(g.rows[k]) * D);
-    for (size_t i = 0; i < images.size(); ++i) {
-      const std::vector<int>& m = g.members[i * C + k];
-      const float* res = images[i].assigned->residuals.data();
-      T* dst = r.data() + g.start[i * C + k] * D;
-      for (size_t j = 0; j < m.size(); ++j)
-        std::copy_n(res + static_cast<int64_t>(m[j]) * D, D, dst + static_cast<int64_t>(j) * D);
-    }
+    for (size_t i = 0; i < images.size(); ++i)
+      SumAtoms(g.atoms[i], g.members[i * C + k], images[i].assigned->residuals.data(), D,
+               r.data() + g.start[i * C + k] * D);
     proj[k].resize(static_cast<size_t>(g.rows[k]) * K);
     Gemm(CblasTrans, static_cast<int>(g.rows[k]), K, D, r.data(), D, w + static_cast<int64_t>(k) * D, V, T(0),
          proj[k].data(), K);
@@ -143,7 +213,7 @@ void FactorisedVladProjector::ApplyImpl(const T* w, const std::vector<Factorised
       const T* gk = gram[i * C + k].data();
       for (int s = 0; s < S; ++s) {
         T* bs = b[k].data() + static_cast<int64_t>(s) * n;
-        for (int j = 0; j < n; ++j) bs[j] = regions.Get(s, m[j]) ? T(1) : T(0);
+        for (int j = 0; j < n; ++j) bs[j] = regions.Get(s, g.atoms[i].member[m[j]]) ? T(1) : T(0);
         double q = 0;
         for (int j = 0; j < n; ++j) {
           if (bs[j] == T(0)) continue;

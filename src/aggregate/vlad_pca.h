@@ -6,7 +6,8 @@
 //   x_s W^T = (1 / Z_s) sum_k a_sk sum_{p in s, label k} P_p,   P_p = r_p W_k^T  (W_k: cluster k's D columns),
 // so one product per patch (N x D x d) replaces one per region and cluster (S x C*D x d), and the block norms
 // come from small Gram products: |V_sk|^2 = b_sk^T (R_k R_k^T) b_sk (b_sk: the indicator of s among cluster
-// k's patches). Then y_s = (x_s W^T - mean_ W^T) / sqrt(explained_variance_) and the row L2 normalisation,
+// k's patches). Patches in the same regions with the same label ("atoms") always appear together, so their
+// residuals are summed first (in float64) and R_k, P and b run over atoms: A x D x d with A a few hundred. Then y_s = (x_s W^T - mean_ W^T) / sqrt(explained_variance_) and the row L2 normalisation,
 // exactly PcaProjector::Apply(HardVlad(...)) up to rounding.
 //
 // kFloat64 runs every product in float64 (parity with the reference's float64 VLAD + PCA); kFloat32 runs
@@ -42,8 +43,10 @@ class FactorisedVladProjector {
   // whose projection is exactly zero stays zero, as in PcaProjector).
   void Apply(const std::vector<FactorisedVladInput>& images, const std::vector<float*>& out,
              bool l2_normalize = true) const;
-  // Floating-point operations of Apply for one image (the products only), for benchmarks.
-  static double Flops(int64_t patches, int64_t regions, int dim, int num_clusters, int64_t components);
+  // Atoms of one image (patches in no region are not counted), and the floating-point operations of Apply
+  // for one image with that many atoms (the products only), for benchmarks.
+  static int64_t CountAtoms(const AssignedFeatures& assigned, const RegionSet& regions);
+  static double Flops(int64_t atoms, int64_t regions, int dim, int num_clusters, int64_t components);
 
  private:
   template <typename T>

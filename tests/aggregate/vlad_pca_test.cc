@@ -112,6 +112,43 @@ TEST(FactorisedVlad, EqualsTheDirectPathOnRandomImages) {
   }
 }
 
+// Atoms: patches 0-1 are both in region 0 only (cluster 0), 2-3 in regions 0 and 1 (cluster 1), 4-5 in
+// region 1 only (cluster 0); 6-7 lie in no region and count for nothing. Then 8 cells of 8 patches, each with
+// patches of two clusters and regions that are unions of cells: every (cell, cluster) pair is one atom of up
+// to 8 patches, and the factorised projection of the atom sums still equals the direct path.
+TEST(FactorisedVlad, SumsPatchesOfTheSameRegionsAndClusterFirst) {
+  Image hand;
+  hand.a.num_patches = 8;
+  hand.a.dim = 2;
+  hand.a.num_clusters = 2;
+  hand.a.labels = {0, 0, 1, 1, 0, 0, 1, 1};
+  hand.a.residuals.assign(16, 1.0f);
+  hand.regions = RegionSet(2, 8);
+  for (int p : {0, 1, 2, 3}) hand.regions.Set(0, p);
+  for (int p : {2, 3, 4, 5}) hand.regions.Set(1, p);
+  EXPECT_EQ(FactorisedVladProjector::CountAtoms(hand.a, hand.regions), 3);
+
+  const int cells = 8, per = 8, n = cells * per, d = 16, c = 4, k = 10;
+  Image im = RandomImage(n, d, c, 0, 7);
+  std::mt19937 rng(11);
+  for (int p = 0; p < n; ++p) im.a.labels[p] = (p / per) % 3 + static_cast<int>(rng() % 2);  // two per cell
+  im.regions = RegionSet(12, n);
+  for (int r = 0; r < 12; ++r)
+    for (int cell = 0; cell < cells; ++cell)
+      if (rng() % 2 == 0 || cell == r % cells)
+        for (int p = cell * per; p < (cell + 1) * per; ++p) im.regions.Set(r, p);
+  const int64_t atoms = FactorisedVladProjector::CountAtoms(im.a, im.regions);
+  EXPECT_LE(atoms, 2 * cells);
+  EXPECT_GE(atoms, cells);
+  const PcaModel m = RandomModel(k, c * d, true, 5);
+  const std::vector<float> direct = Direct(im, m, PcaPrecision::kFloat64);
+  for (PcaPrecision p : {PcaPrecision::kFloat64, PcaPrecision::kFloat32}) {
+    std::vector<float> out(direct.size());
+    FactorisedVladProjector(m, c, d, p).Apply({{&im.a, &im.regions}}, {out.data()});
+    EXPECT_LT(MaxDiff(out, direct), p == PcaPrecision::kFloat64 ? 1e-6 : 1e-4) << EnumName(p);
+  }
+}
+
 TEST(FactorisedVlad, RejectsAModelOfAnotherShape) {
   const PcaModel m = RandomModel(4, 40, true, 1);
   EXPECT_THROW(FactorisedVladProjector(m, 3, 16, PcaPrecision::kFloat64), Error);

@@ -12,8 +12,14 @@ namespace vpr {
 void NormalizeRowsF(float* x, int64_t rows, int64_t cols, double eps) {
   for (int64_t r = 0; r < rows; ++r) {
     float* row = x + r * cols;
-    double s = 0;
-    for (int64_t c = 0; c < cols; ++c) s += static_cast<double>(row[c]) * row[c];
+    // Eight partial sums, so the compiler vectorises the float64 accumulation (one chain of dependent adds
+    // was most of the assignment's time); the float32 norm is the same up to float64 rounding.
+    double part[8] = {};
+    int64_t c = 0;
+    for (; c + 8 <= cols; c += 8)
+      for (int j = 0; j < 8; ++j) part[j] += static_cast<double>(row[c + j]) * row[c + j];
+    double s = ((part[0] + part[1]) + (part[2] + part[3])) + ((part[4] + part[5]) + (part[6] + part[7]));
+    for (; c < cols; ++c) s += static_cast<double>(row[c]) * row[c];
     const float n = static_cast<float>(std::max(std::sqrt(s), eps));
     for (int64_t c = 0; c < cols; ++c) row[c] /= n;
   }

@@ -12,6 +12,7 @@ class VladHardAggregator : public Aggregator {
  public:
   explicit VladHardAggregator(const Vocabulary& vocab) : vocab_(&vocab) {}
   Aggregation method() const override { return Aggregation::kVladHard; }
+  bool selectable_rows() const override { return true; }
   int dim() const override { return vocab_->num_clusters * vocab_->dim; }
   std::vector<double> Aggregate(const AggregateInput& in, std::vector<int>* labels) const override {
     AssignedFeatures a = AssignFeatures(*in.features, *vocab_);
@@ -59,6 +60,7 @@ class PoolingAggregator : public Aggregator {
   Aggregation method() const override { return o_.method; }
   int dim() const override { return dim_; }
   bool needs_masks() const override { return o_.method == Aggregation::kSapMask; }
+  bool selectable_rows() const override { return o_.method == Aggregation::kSap || o_.method == Aggregation::kGap; }
   std::vector<double> Aggregate(const AggregateInput& in, std::vector<int>*) const override {
     switch (o_.method) {
       case Aggregation::kSapMask:

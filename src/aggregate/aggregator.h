@@ -74,6 +74,12 @@ class Aggregator {
   virtual Aggregation method() const = 0;
   virtual int dim() const = 0;                        // descriptor size per region
   virtual bool needs_masks() const { return false; }  // sap-mask: AggregateInput::masks and expansion
+  // Aggregating SelectRows(regions, rows) gives exactly those rows of the full output: row s depends only on
+  // region row s, and its float64 sums add float32 values (times 0 or 1), exact in a 53-bit significand for
+  // any but extreme spreads of magnitude, so the order BLAS adds them in does not matter (OpenBLAS computes an
+  // odd last row with another kernel). Hard VLAD, SAP, GAP. Not soft VLAD and GeM (sums of float64 products:
+  // GeM differs by up to 3e-15 on the fixture), nor sap-mask (pools pixel masks through the expansion).
+  virtual bool selectable_rows() const { return false; }
   // [regions->rows(), dim()] row-major float64, each row L2-normalised (pooled rows too: the reference's
   // normalizeFeat before PCA and search); `labels` (may be null) receives the hard labels of the patches when
   // the method has them (diagnostics and tests).

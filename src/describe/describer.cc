@@ -84,19 +84,28 @@ std::vector<double> SelectMatrixRows(const std::vector<double>& x, int dim, cons
 
 }  // namespace
 
+bool ImageDescriber::NoSegments(const RegionInput& in) const {
+  return reads_masks() && in.masks && in.masks->count() == 0 && !in.object_mask;
+}
+
+SuperSegments ImageDescriber::ExpandOnGrid(const ImageSegments& seg, const FeatureGrid& features,
+                                           ImageDescription* keep) const {
+  SuperSegments ss = Expand(seg, keep);
+  if (ss.grid.cols() != features.h * features.w)
+    ThrowInput("image '{}': the feature grid is {}x{} but the masks map onto a {}x{} grid", features.image, features.h,
+               features.w, grid_->grid_h(), grid_->grid_w());
+  return ss;
+}
+
 ImageDescription ImageDescriber::DescribeRaw(const RegionInput& in, const FeatureGrid& features,
                                              bool keep_intermediates) const {
   ImageDescription out;
   out.dim = out_dim();
-  // SAM found nothing (and no object is appended): no segments; a query with none counts as a miss.
-  if (reads_masks() && in.masks && in.masks->count() == 0 && !in.object_mask) return out;
+  if (NoSegments(in)) return out;  // a query with none counts as a miss
   const bool tables = options_.iou_tables;
   const bool need_masks = aggregator_->needs_masks() || (tables && source_->has_pixel_masks());
   const ImageSegments seg = SegmentsOf(in, need_masks);
-  SuperSegments ss = Expand(seg, keep_intermediates ? &out : nullptr);
-  if (ss.grid.cols() != features.h * features.w)
-    ThrowInput("image '{}': the feature grid is {}x{} but the masks map onto a {}x{} grid", features.image, features.h,
-               features.w, grid_->grid_h(), grid_->grid_w());
+  SuperSegments ss = ExpandOnGrid(seg, features, keep_intermediates ? &out : nullptr);
   AggregateInput ai;
   ai.features = &features;
   ai.regions = &ss.grid;
@@ -129,6 +138,38 @@ ImageDescription ImageDescriber::DescribeRaw(const RegionInput& in, const Featur
   out.num_segments = ss.grid.rows();
   if (out.assigned) out.projection_regions = ss.grid;
   if (keep_intermediates) out.regions = std::move(ss.grid);
+  return out;
+}
+
+ImageDescription ImageDescriber::DescribeRawRows(const RegionInput& in, const FeatureGrid& features,
+                                                 const RowChooser& choose) const {
+  ImageDescription out;
+  out.dim = out_dim();
+  if (NoSegments(in)) return out;
+  const ImageSegments seg = SegmentsOf(in, aggregator_->needs_masks());
+  const SuperSegments ss = ExpandOnGrid(seg, features, nullptr);
+  // The picked descriptors as rows of the unfiltered SuperSegments.
+  const std::optional<std::vector<int>> kept = KeptRows(seg, ss);
+  const int S = kept ? static_cast<int>(kept->size()) : ss.grid.rows();
+  std::vector<int> rows = choose(S);
+  for (int& s : rows) {
+    VPR_CHECK(s >= 0 && s < S, "image '{}': row {} picked of {} SuperSegments", features.image, s, S);
+    if (kept) s = (*kept)[s];
+  }
+  out.num_segments = static_cast<int>(rows.size());
+  if (rows.empty()) return out;
+  AggregateInput ai;
+  ai.features = &features;
+  if (aggregator_->selectable_rows()) {
+    const RegionSet picked = SelectRows(ss.grid, rows);
+    ai.regions = &picked;
+    out.raw = aggregator_->Aggregate(ai);
+  } else {
+    ai.regions = &ss.grid;
+    ai.masks = seg.pixel_masks();
+    ai.expansion = &ss.order_adjacency;
+    out.raw = SelectMatrixRows(aggregator_->Aggregate(ai), raw_dim(), rows);
+  }
   return out;
 }
 

@@ -3,6 +3,7 @@
 // One ImageDescriber per split is shared by the worker threads; its methods are const and thread-safe.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -52,6 +53,10 @@ struct ImageDescription {
   std::vector<int> labels;
 };
 
+// Given an image's number of SuperSegments S (its descriptors, after the rows an object query or nearest_grid
+// keep), the rows wanted of them: indices in [0, S), in output order.
+using RowChooser = std::function<std::vector<int>(int num_segments)>;
+
 class ImageDescriber {
  public:
   // vocab may be null for aggregations without one; pca may be null (no projection: the float64 descriptors
@@ -71,6 +76,10 @@ class ImageDescriber {
   // Steps 1-6: fills `raw` (and the intermediates when asked), not `descriptors`. An image whose source
   // reads masks and that has none yields no segments.
   ImageDescription DescribeRaw(const RegionInput& in, const FeatureGrid& features, bool keep_intermediates) const;
+  // DescribeRaw's `raw` rows picked by `choose` (the PCA training sample, SPEC 1.4), bit for bit, without
+  // aggregating the other SuperSegments when the aggregation allows it (Aggregator::selectable_rows); no
+  // intermediates, no IoU table, no projection (`num_segments` = the rows picked).
+  ImageDescription DescribeRawRows(const RegionInput& in, const FeatureGrid& features, const RowChooser& choose) const;
   // Step 7 for several images at once: one PCA product over all their rows (GEMMs of a few hundred rows run
   // near the machine's sgemm rate, one image's ~90 rows do not). Fills `descriptors`, frees `raw` unless
   // keep_raw. Results do not depend on how images are grouped beyond the fixed group size the caller uses.
@@ -86,6 +95,10 @@ class ImageDescriber {
   // Rows of the SuperSegments that are the image's descriptors (nullopt = all).
   std::optional<std::vector<int>> KeptRows(const ImageSegments& seg, const SuperSegments& ss) const;
   SuperSegments Expand(const ImageSegments& seg, ImageDescription* keep) const;
+  // SAM found nothing (and no object is appended): no segments.
+  bool NoSegments(const RegionInput& in) const;
+  // Expand, with the SuperSegments checked against the feature grid.
+  SuperSegments ExpandOnGrid(const ImageSegments& seg, const FeatureGrid& features, ImageDescription* keep) const;
   DescribeOptions options_;
   const GridMapping* grid_;
   const PcaModel* pca_;

@@ -1,0 +1,1 @@
+vpr_add_test(test_describe SOURCES describer_rows_test.cc DEPS vpr_describe vpr_test_fixture)

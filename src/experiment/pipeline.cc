@@ -12,6 +12,7 @@
 #include "aggregate/vocab_build.h"
 #include "aggregate/vocabulary.h"
 #include "describe/describer.h"
+#include "describe/pca_sample.h"
 #include "eval/revisitop.h"
 #include "experiment/iou_tables.h"
 #include "experiment/seal.h"
@@ -409,9 +410,10 @@ ImageInput ReadImage(const SplitInput& in, size_t i, const Dataset& ds, const Im
   });
 }
 
-// Computes image i's raw descriptors (steps 1-6) from what ReadImage read.
+// Computes image i's raw descriptors (steps 1-6) from what ReadImage read: all of them, or the rows `choose`
+// picks (ImageDescriber::DescribeRawRows).
 ImageDescription DescribeRead(const SplitInput& in, size_t i, const Dataset& ds, const ImageDescriber& d,
-                              const ImageInput& input) {
+                              const ImageInput& input, const RowChooser* choose = nullptr) {
   return ForImage(in, i, ds, [&] {
     RegionInput ri = MasksInput(input.masks, static_cast<int64_t>(i));
     ri.image = (*in.names)[i];
@@ -425,7 +427,7 @@ ImageDescription DescribeRead(const SplitInput& in, size_t i, const Dataset& ds,
       empty.dim = d.out_dim();
       return empty;
     }
-    return d.DescribeRaw(ri, *input.features, false);
+    return choose ? d.DescribeRawRows(ri, *input.features, *choose) : d.DescribeRaw(ri, *input.features, false);
   });
 }
 
@@ -576,8 +578,8 @@ int64_t DatabaseSegments(const Run& r, const ImageDescriber& d) {
 
 // SPEC 1.4: database descriptors (float32) for the PCA fit: per image a random subset of
 // int(S * min(1, max_samples / total)) segments, stopping after the image that reaches max_samples.
-// Subsets come from a per-image seeded shuffle (independent of the thread count); with ratio 1 all segments
-// are taken in their natural order.
+// Subsets come from a per-image seeded shuffle (PcaSampleRows); with ratio 1 all segments are taken in their
+// natural order. With ratio < 1 only the sampled SuperSegments are aggregated (about 6% at Pitts30K).
 std::vector<float> SamplePcaTraining(const Run& r, int64_t* n_samples, double* ratio_out) {
   const SplitInput& in = r.db_in;
   const PipelineConfig& cfg = r.cfg;
@@ -607,20 +609,10 @@ std::vector<float> SamplePcaTraining(const Run& r, int64_t* n_samples, double* r
           prefetch.Drop(i);
           return;
         }
-        const ImageDescription d = DescribeRead(in, i, r.ds, raw, prefetch.Take(i));
-        const int S = d.num_segments;
-        const auto take = static_cast<int64_t>(static_cast<double>(S) * ratio);  // Python int() truncation
-        std::vector<int> rows(S);
-        for (int s = 0; s < S; ++s) rows[s] = s;
-        if (ratio < 1.0) {
-          std::mt19937_64 rng(DeriveSeed(cfg.pca.fit.seed, i));
-          for (int s = S - 1; s > 0; --s) std::swap(rows[s], rows[rng() % static_cast<uint64_t>(s + 1)]);
-        }
-        auto& slot = slots[i % window];
-        slot.resize(static_cast<size_t>(take) * dim);
+        const RowChooser sample = [&](int S) { return PcaSampleRows(S, ratio, cfg.pca.fit.seed, i); };
+        const ImageDescription d = DescribeRead(in, i, r.ds, raw, prefetch.Take(i), ratio < 1.0 ? &sample : nullptr);
         // float32, as the reference fits on gd.to(torch.float32)
-        for (int64_t j = 0; j < take; ++j)
-          std::copy_n(d.raw.data() + static_cast<size_t>(rows[j]) * dim, dim, slot.data() + j * dim);
+        slots[i % window].assign(d.raw.begin(), d.raw.end());
       },
       [&](size_t i) {
         progress.Tick();

@@ -11,6 +11,7 @@
 
 #include "experiment/pipeline.h"
 #include "io/sklearn_pca.h"
+#include "pca_sample_support.h"
 #include "reference_fixture.h"
 #include "test_support.h"
 
@@ -238,6 +239,21 @@ TEST(FactorisedProjection, EqualsTheDirectOne) {
       EXPECT_EQ(PipelineConfig::FromCanonicalString(d.CanonicalString()), d.Normalized());
       EXPECT_EQ(d.PcaKey(), cfg.PcaKey()) << "the fit does not depend on the projection path";
     }
+  }
+}
+
+// SPEC 1.4 below ratio 1 (200 of the 533 database segments): the pipeline aggregates only the sampled
+// SuperSegments, and its fitted PCA is the one fitted on the rows picked from every image's full description.
+TEST(PcaSample, SampledRowsOnlyFitTheSamePcaAsTheFullDescriptions) {
+  const auto& fx = test::ReferenceFixture::Get();
+  for (int order : {1, 3}) {
+    SCOPED_TRACE(fmt::format("order {}", order));
+    PipelineConfig cfg;
+    cfg.vocabulary = fx.vocabulary.string();
+    cfg.regions.order = order;
+    cfg.pca.fit.n_components = 32;
+    cfg.pca.max_samples = 200;
+    test::ExpectPipelinePcaFromFullPath(FixtureDataset(), cfg, DatasetContext{}, test::TempDir());
   }
 }
 

@@ -17,6 +17,7 @@
 #include "segments/region_source.h"
 #include "synth/synth.h"
 #include "synth/variants.h"
+#include "pca_sample_support.h"
 #include "test_support.h"
 
 namespace vpr {
@@ -137,6 +138,22 @@ TEST_F(Variants, EveryAggregationRuns) {
   PipelineConfig bad = Base();
   bad.aggregation.method = Aggregation::kGap;
   EXPECT_THROW_WITH(bad.Check(), "gap", "global");
+}
+
+// SPEC 1.4 below ratio 1 on the synthetic world: sampling only the picked SuperSegments fits the PCA fitted on
+// the rows picked from the full descriptions, for hard and soft VLAD.
+TEST_F(Variants, PcaSampleOfTheSampledRowsOnlyEqualsTheFullPath) {
+  const Dataset ds = Load();
+  DatasetContext ctx;
+  ctx.data_root = *root_;
+  for (Aggregation m : {Aggregation::kVladHard, Aggregation::kVladSoft}) {
+    SCOPED_TRACE(std::string(EnumName(m)));
+    PipelineConfig c = Base();
+    c.regions.order = 3;
+    c.aggregation.method = m;
+    c.pca.max_samples = 150;
+    test::ExpectPipelinePcaFromFullPath(ds, c, ctx, test::TempDir());
+  }
 }
 
 TEST_F(Variants, IouFilterKeepsEverythingAtOneAndFewerBelow) {

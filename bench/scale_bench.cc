@@ -216,14 +216,18 @@ double ReadAll(World& w) {
 struct Prepared {
   std::vector<vpr::RegionSet> regions;
   std::vector<vpr::AssignedFeatures> assigned;
-  double segments = 0, patches = 0;  // per image
+  double segments = 0, patches = 0, atoms = 0;  // per image
+};
+
+struct Shape {
+  double segments = 0, patches = 0, atoms = 0;  // per image
 };
 
 constexpr size_t kGroup = 4;  // as experiment/pipeline.cc
 
 // Single-thread stage times (BLAS on one thread), each against its bound at the one-thread rates.
 // Returns the mean SuperSegments and patches per image.
-std::pair<double, double> MeasureStages(const World& w, const Rates& r, const vpr::ImageDescriber& d,
+Shape MeasureStages(const World& w, const Rates& r, const vpr::ImageDescriber& d,
                                         const vpr::Vocabulary& vocab, const vpr::PcaModel& pca) {
   const vpr::ScopedBlasThreads one(1);
   const size_t n = w.masks.size();
@@ -236,22 +240,30 @@ std::pair<double, double> MeasureStages(const World& w, const Rates& r, const vp
   AddRow("regions (order 3)", 1e3 * regions_s, 1e3 * mask_bytes / n / (r.memcpy_gbs * 1e9), "ms/image",
          "one pass over the masks at memcpy rate");
   const double s1 = Rate1(false);
+  // Timed into memory that is recycled image after image, as the pipeline's buffers are; keeping every
+  // image's result would time first touches of fresh pages instead (slow page faults on this VM).
   t = Clock::now();
-  for (size_t i = 0; i < n; ++i) p.assigned.push_back(vpr::AssignFeatures(w.feats[i], vocab));
+  for (size_t i = 0; i < n; ++i) vpr::AssignFeatures(w.feats[i], vocab);
   const double assign_s = Since(t) / n;
+  for (size_t i = 0; i < n; ++i) p.assigned.push_back(vpr::AssignFeatures(w.feats[i], vocab));
   for (size_t i = 0; i < n; ++i) {
     p.segments += p.regions[i].rows();
     p.patches += p.assigned[i].num_patches;
+    p.atoms += double(vpr::FactorisedVladProjector::CountAtoms(p.assigned[i], p.regions[i]));
   }
   p.segments /= n;
   p.patches /= n;
+  p.atoms /= n;
+  Say("%.0f patches, %.1f SuperSegments, %.1f atoms (patches in the same SuperSegments and cluster) per image",
+      p.patches, p.segments, p.atoms);
   AddRow("assignment", 1e3 * assign_s, 1e3 * 2 * p.patches * kDim * kClusters / (s1 * 1e9), "ms/image",
          "N x D x C sgemm, 1 thread");
   std::vector<std::vector<double>> vlad(n);
   const double d1 = Rate1(true);
   t = Clock::now();
-  for (size_t i = 0; i < n; ++i) vlad[i] = vpr::HardVlad(p.assigned[i], p.regions[i]);
+  for (size_t i = 0; i < n; ++i) vpr::HardVlad(p.assigned[i], p.regions[i]);  // recycled memory, as above
   const double vlad_s = Since(t) / n;
+  for (size_t i = 0; i < n; ++i) vlad[i] = vpr::HardVlad(p.assigned[i], p.regions[i]);
   AddRow("aggregation (hard VLAD, f64)", 1e3 * vlad_s, 1e3 * 2 * p.segments * p.patches * kDim / (d1 * 1e9),
          "ms/image", "S x N x D dgemm, 1 thread");
   const double v = double(kClusters) * kDim;
@@ -289,13 +301,13 @@ std::pair<double, double> MeasureStages(const World& w, const Rates& r, const vp
       fp.Apply(in, out);
     }
     const double s = Since(t) / n;
-    const double flops = vpr::FactorisedVladProjector::Flops(int64_t(p.patches), int64_t(p.segments), kDim,
+    const double flops = vpr::FactorisedVladProjector::Flops(int64_t(p.atoms), int64_t(p.segments), kDim,
                                                              kClusters, kComponents);
     AddRow(std::string("aggregation + projection, factorised ") + (f64 ? "f64" : "f32"), 1e3 * s,
            1e3 * flops / (rate * 1e9), "ms/image",
-           std::string("N x D x d + S x N x d ") + (f64 ? "dgemm" : "sgemm") + ", 1 thread");
+           std::string("A x D x d + S x A x d ") + (f64 ? "dgemm" : "sgemm") + ", 1 thread");
   }
-  return {p.segments, p.patches};
+  return {p.segments, p.patches, p.atoms};
 }
 
 // The pipeline's own path (read ahead on one thread as in experiment/pipeline.cc, DescribeRaw, Project in
@@ -481,6 +493,26 @@ bool SameIvfLists(const std::string& a, const std::string& b) {
   return strip(a) == strip(b);
 }
 
+// Work units per second of an ivf-gemm build (its k-means and list assignment, IndexWork's units) measured
+// once per run on 32,768 descriptors into 512 lists: products of 32,768 x 512 x 1,024 run near the sgemm
+// rate, as the full-size build's (262,144 x 4,096 x 1,024) do; the quick sample's (2,944 x 46) do not.
+double IvfBuildRate(const Rates& r) {
+  static const double rate = [&] {
+    const int d = kComponents;
+    const int64_t n = 32768;
+    const std::string spec = "ivf-gemm:512:1";
+    const std::vector<float> x = Descriptors(n, d, n, 7, false, r.threads);
+    Say("ivf-gemm build calibration: %s on %lld descriptors", spec.c_str(), (long long)n);
+    const auto t = Clock::now();
+    auto index = vpr::MakeIndex(spec, d, r.threads);
+    index->Add(x.data(), n);
+    const double sec = Since(t), work = IndexWork(spec, double(n), 0, d).build;
+    Say("ivf-gemm build calibration: %.2f s, %.1f GFLOP/s of products", sec, 2 * work / sec / 1e9);
+    return work / sec;
+  }();
+  return rate;
+}
+
 // An approximate index built on db (or reused, see SameIvfLists) and timed on all nq queries.
 IndexRow MeasureIndex(const std::string& spec, const std::string& full_spec, const std::vector<float>& db,
                       const std::vector<float>& q, int64_t nq, const vpr::SearchResult& exact, const Rates& r,
@@ -523,7 +555,9 @@ IndexRow MeasureIndex(const std::string& spec, const std::string& full_spec, con
            flops / (sgemm_now * 1e9), "s", "its products at the sgemm rate measured before it");
   }
   const Work w = IndexWork(spec, double(n), double(nq), d), wf = IndexWork(full_spec, kDbSegments, kQuerySegments, d);
-  row.full_build_s = row.build_s * wf.build / w.build;
+  // ivf-gemm's build is sgemm k-means: at the sample's few lists its products are too small to run at the
+  // full-size rate, so the rate comes from a calibration build at shapes where they do.
+  row.full_build_s = ivf ? wf.build / IvfBuildRate(r) : row.build_s * wf.build / w.build;
   row.full_search_s = row.search_s * wf.search / w.search;
   row.full_storage = FullStorage(full_spec, row.storage * kDbSegments / double(n));
   Say("index %s: search %.2f s, recall@%d %.4f (%lld queries), storage %.1f MB; projected as %s: build %.0f s, "
@@ -620,7 +654,7 @@ ImageStages MeasureImageStages(int images, const std::string& data, const Rates&
   vpr::DescribeOptions fact = direct;
   fact.factorised = true;
   const vpr::ImageDescriber d_direct(direct, grid, &vocab, &pca, kDim), d_fact(fact, grid, &vocab, &pca, kDim);
-  const auto [segments, patches] = MeasureStages(w, rates, d_direct, vocab, pca);
+  const auto [segments, patches, atoms] = MeasureStages(w, rates, d_direct, vocab, pca);
   Say("pipeline throughput on %d threads (read + describe + project, groups of 4)", threads);
   ImageStages st;
   const double pipe_direct = PipelineThroughput(w, d_direct, threads);
@@ -634,7 +668,7 @@ ImageStages MeasureImageStages(int images, const std::string& data, const Rates&
   const double b_direct = io + assign + (2 * segments * patches * kDim + 2 * segments * v * kComponents) / (now.dgemm * 1e9);
   const double b_fact =
       io + assign +
-      vpr::FactorisedVladProjector::Flops(int64_t(patches), int64_t(segments), kDim, kClusters, kComponents) /
+      vpr::FactorisedVladProjector::Flops(int64_t(atoms), int64_t(segments), kDim, kClusters, kComponents) /
           (now.dgemm * 1e9);
   AddRow("describe, pipeline, direct f64 (all threads)", 1e3 * pipe_direct, 1e3 * b_direct, "ms/image",
          "read at memcpy / threads + products at the all-thread rates");
@@ -652,13 +686,13 @@ ImageStages MeasureImageStages(int images, const std::string& data, const Rates&
   // Rates again right before each of the last stages (the machine is shared; they drift during a run).
   const Rates fit_rates = MeasureRates(threads);
   st.fit_s =
-      quick ? MeasureFit(2048, 8192, 128, fit_rates) : MeasureFit(8192, int64_t(kFitDim), kComponents, fit_rates);
+      quick ? MeasureFit(4096, 16384, 256, fit_rates) : MeasureFit(8192, int64_t(kFitDim), kComponents, fit_rates);
   return st;
 }
 
 // The indexes measured, each as (spec on the sample, spec it stands for at full size). On a small sample
 // the faiss indexes probe the same fraction of lists as at full size; ivf-gemm keeps the list length
-// (~213 entries at 4,096 lists, ~106 at 8,192) and NPROBE of its full-size spec, so its list products have
+// (~425 entries at 2,048 lists, ~213 at 4,096, ~106 at 8,192) and NPROBE of its full-size spec, so its list products have
 // about the full-size shapes (~350 queries per list on 1,000 queries, ~256 at full size in tiles of 65,536;
 // blocks of at most 256), and the cost model scales mostly the coarse assignment. At full size each is
 // measured as itself; a sample's recall probes a far larger fraction of the lists than its full-size spec.
@@ -669,11 +703,14 @@ std::vector<std::pair<std::string, std::string>> DefaultSpecs(int64_t db) {
              {"ivf-pq:128:64:8:8:200", "ivf-pq:1024:64:8:64:200"},
              {"hnsw:16:40:64", "hnsw:16:40:64"},
              {"flann-kmeans:32:5:256", "flann-kmeans:32:5:256"},
+             {"ivf-gemm:" + std::to_string(std::max<int64_t>(1, db / 425)) + ":8", "ivf-gemm:2048:8"},
+             {"ivf-gemm:" + std::to_string(std::max<int64_t>(1, db / 425)) + ":16", "ivf-gemm:2048:16"},
              {"ivf-gemm:" + std::to_string(std::max<int64_t>(1, db / 213)) + ":16", "ivf-gemm:4096:16"},
              {"ivf-gemm:" + std::to_string(std::max<int64_t>(1, db / 213)) + ":32", "ivf-gemm:4096:32"},
              {"ivf-gemm:" + std::to_string(std::max<int64_t>(1, db / 106)) + ":32", "ivf-gemm:8192:32"}};
   else
-    specs = {{"ivf-gemm:4096:16", "ivf-gemm:4096:16"}, {"ivf-gemm:4096:32", "ivf-gemm:4096:32"},
+    specs = {{"ivf-gemm:2048:8", "ivf-gemm:2048:8"},   {"ivf-gemm:2048:16", "ivf-gemm:2048:16"},
+             {"ivf-gemm:4096:16", "ivf-gemm:4096:16"}, {"ivf-gemm:4096:32", "ivf-gemm:4096:32"},
              {"ivf-gemm:8192:32", "ivf-gemm:8192:32"}, {"ivf-pq:1024:64:8:32:100", "ivf-pq:1024:64:8:32:100"},
              {"ivf-flat:1024:64", "ivf-flat:1024:64"}};
   if (!vpr::HaveFaiss())

@@ -14,6 +14,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -25,6 +26,7 @@
 #include "aggregate/vlad.h"
 #include "aggregate/vlad_pca.h"
 #include "describe/describer.h"
+#include "describe/pca_sample.h"
 #include "rank/rank.h"
 #include "search/index.h"
 #include "search/ivf_index.h"
@@ -337,6 +339,39 @@ double PipelineThroughput(const World& w, const vpr::ImageDescriber& d, int thre
     d.Project(ptrs);
   });
   return Since(t) / names.size();
+}
+
+// The PCA training sample's path (SamplePcaTraining in experiment/pipeline.cc) at Pitts30K's ratio: read ahead
+// as above, DescribeRawRows of the rows PcaSampleRows picks, on all threads: seconds per image; `rows` and
+// `images_with_rows` receive the mean rows picked per image and the fraction of images with any.
+double PcaSamplingThroughput(const World& w, const vpr::ImageDescriber& d, int threads, double* rows,
+                             double* images_with_rows) {
+  const vpr::MaskCache mc(w.sum.paths.db_masks);
+  const vpr::FeatureCache fc(w.sum.paths.db_features);
+  const std::vector<std::string> names = mc.ImageNames();
+  const vpr::ScopedBlasThreads one(1);
+  const double ratio = kFitSamples / kDbSegments;
+  using Input = std::pair<vpr::ImageMasks, vpr::FeatureGrid>;
+  std::atomic<int64_t> picked{0}, with_rows{0};
+  const auto t = Clock::now();
+  vpr::Prefetcher<Input> read(
+      names.size(), 4, size_t{256} << 20,
+      [&](size_t i) {
+        return Input(mc.Read(names[i], false, w.so.SamHeight(), w.so.SamWidth()),
+                     fc.Read(names[i], w.so.GridH(), w.so.GridW(), kDim));
+      },
+      [](const Input& x) { return x.first.bits.size() + 4 * x.second.data.size(); });
+  vpr::ParallelFor(names.size(), threads, [&](size_t i, int) {
+    const Input x = read.Take(i);
+    const vpr::RowChooser sample = [&](int S) { return vpr::PcaSampleRows(S, ratio, 42, i); };
+    const int n = d.DescribeRawRows(vpr::MasksInput(x.first), x.second, sample).num_segments;
+    picked += n;
+    with_rows += n > 0;
+  });
+  const double s = Since(t) / names.size();
+  *rows = double(picked) / names.size();
+  *images_with_rows = double(with_rows) / names.size();
+  return s;
 }
 
 }  // namespace
@@ -674,12 +709,14 @@ ImageStages MeasureImageStages(int images, const std::string& data, const Rates&
          "read at memcpy / threads + products at the all-thread rates");
   AddRow("describe, pipeline, factorised f64 (all threads)", 1e3 * st.pipe_fact, 1e3 * b_fact, "ms/image",
          "read at memcpy / threads + products at the all-thread rates");
-  // The PCA training sample describes every database image without PCA (SPEC 1.4's per-image ratio).
+  // The PCA training sample reads every database image and aggregates only its sampled SuperSegments (SPEC
+  // 1.4's per-image ratio); images with none picked skip the assignment too.
   const vpr::ImageDescriber d_raw(direct, grid, &vocab, nullptr, kDim);
-  st.pipe_raw = PipelineThroughput(w, d_raw, threads);
-  AddRow("PCA sampling (describe without PCA, all threads)", 1e3 * st.pipe_raw,
-         1e3 * (io + assign + 2 * segments * patches * kDim / (now.dgemm * 1e9)), "ms/image",
-         "read at memcpy / threads + assignment + VLAD at the all-thread rates");
+  double kept = 0, assigned = 0;
+  st.pipe_raw = PcaSamplingThroughput(w, d_raw, threads, &kept, &assigned);
+  AddRow("PCA sampling (sampled rows without PCA, all threads)", 1e3 * st.pipe_raw,
+         1e3 * (io + assigned * assign + 2 * kept * patches * kDim / (now.dgemm * 1e9)), "ms/image",
+         "read at memcpy / threads + assignment + VLAD of the kept rows at the all-thread rates");
   w = World{};
   vpr::fs::remove_all(data);
 

@@ -472,7 +472,10 @@ void PipelineConfig::Check() const {
   for (int k : eval.recall_at)
     if (k < 1) ThrowConfig("eval.recall_at: K = {} must be >= 1", k);
   try {
-    (void)MakeIndex(index.spec, 8);  // parse the spec now, not after hours of descriptors
+    // Parse the spec now, not after hours of descriptors, at the dimension the index will have when it is known
+    // (a PCA fitted here: its components; a PCA model or none: known only once read, so dimension-free checks).
+    const bool fitted = pca.enabled && pca.model.empty();
+    CheckIndexSpec(index.spec, fitted ? static_cast<int>(std::min<int64_t>(pca.fit.n_components, 1 << 30)) : 0);
   } catch (const ConfigError& e) {
     ThrowConfig("index.spec: {}", e.what());
   }

@@ -212,4 +212,15 @@ std::unique_ptr<Index> MakeIndex(const std::string& spec, int dim, int threads) 
   ThrowConfig("unknown index spec '{}' (known: {})", spec, kKnownSpecs);
 }
 
+void CheckIndexSpec(const std::string& spec, int dim) {
+  if (dim > 0) {
+    (void)MakeIndex(spec, dim, 1);
+    return;
+  }
+  // Every field but ivf-pq's M is independent of the dimension, and M divides d = M.
+  const std::vector<std::string> parts = Split(spec, ':');
+  const bool pq = parts.size() > 2 && parts[0] == "ivf-pq";
+  (void)MakeIndex(spec, pq ? SpecInt(spec, "M", parts[2]) : 8, 1);
+}
+
 }  // namespace vpr

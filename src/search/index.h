@@ -56,6 +56,10 @@ class Index {
 // Throws ConfigError naming the spec for unknown or malformed specs, and for kinds this build lacks.
 std::unique_ptr<Index> MakeIndex(const std::string& spec, int dim, int threads = 0);
 
+// The checks MakeIndex makes on a spec (ConfigError naming it), without keeping an index: at dimension `dim`, or
+// with dim = 0 (not known yet, e.g. VLAD without PCA) only the dimension-free ones (not ivf-pq's "M divides d").
+void CheckIndexSpec(const std::string& spec, int dim = 0);
+
 // index.Search in chunks of `chunk` queries with a progress line per chunk (util/progress.h): the same results
 // as one call for every index whose rows do not depend on query batches (all but faiss-flat, whose last bits
 // may differ for a final chunk of fewer than 20 queries). chunk is a multiple of the faiss query tiles.

@@ -6,6 +6,7 @@
 #include <set>
 #include <sstream>
 
+#include "search/index.h"
 #include "test_support.h"
 
 namespace vpr {
@@ -200,6 +201,27 @@ eval: {recall_at: [1, 5]}
   EXPECT_THROW_WITH(PipelineConfig::FromCanonicalString(
                         PipelineConfig().CanonicalString().replace(0, 13, "dinov2_vitg14:extra")),
                     "backbone", "2 values");
+}
+
+// The spec is checked at the dimension the index will see: ivf-pq's M must divide the PCA's components (the
+// check once ran at d = 8 and refused every M > 8, e.g. issue 8's ivf-pq:1024:64:8:64:200 at d = 1024).
+TEST(PipelineConfig, IndexSpecIsCheckedAtThePcaDimension) {
+  if (!HaveFaiss()) GTEST_SKIP() << "no faiss in this build";
+  PipelineConfig c;
+  c.pca.fit.n_components = 1024;
+  c.index.spec = "ivf-pq:1024:64:8:64:200";
+  EXPECT_NO_THROW(c.Check());
+  c.pca.fit.n_components = 1000;
+  EXPECT_THROW_WITH(c.Check(), "index.spec", "M = 64", "dimension 1000");
+  c.pca.model = "pca.pkl";  // the dimension is the model's, unknown until it is read: only the dimension-free checks
+  EXPECT_NO_THROW(c.Check());
+  c.pca.model.clear();
+  c.pca.enabled = false;
+  EXPECT_NO_THROW(c.Check());
+  c.index.spec = "ivf-pq:1024:x:8:64:200";
+  EXPECT_THROW_WITH(c.Check(), "index.spec", "M must be a positive integer", "'x'");
+  c.index.spec = "ivf-pq:1024:64:8:2000:200";
+  EXPECT_THROW_WITH(c.Check(), "index.spec", "NPROBE = 2000 exceeds NLIST = 1024");
 }
 
 TEST(PipelineConfig, KeysSeparateDescriptorsFromRetrieval) {

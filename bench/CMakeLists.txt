@@ -18,4 +18,4 @@ target_link_libraries(bench_aggregate_variants PRIVATE vpr_aggregate CLI11::CLI1
 
 # Issue 8: every stage of a Pitts30K cell vs its bound, and the projected cell time (README "Scale").
 add_executable(bench_scale scale_bench.cc)
-target_link_libraries(bench_scale PRIVATE vpr_describe vpr_synth vpr_search vpr_rank CLI11::CLI11)
+target_link_libraries(bench_scale PRIVATE vpr_describe vpr_synth vpr_search vpr_rank vpr_experiment CLI11::CLI11)

@@ -10,6 +10,8 @@
 // (< 2 minutes); the default sizes take tens of minutes. Every stage prints a line when it starts and
 // long loops print progress at least every 10 s. --search-only measures only the search stage (exact search
 // and the indexes, --index to choose them, --recall-queries to search only the first queries exactly).
+// The last stage (--end-to-end: only it) runs the pipeline itself (RunPipeline) on a synthesised `small`-preset
+// dataset with exact search and with each approximate index and prints image-level Recall@K side by side.
 #include <cblas.h>
 
 #include <CLI/CLI.hpp>
@@ -25,8 +27,10 @@
 #include "aggregate/pca.h"
 #include "aggregate/vlad.h"
 #include "aggregate/vlad_pca.h"
+#include "datasets/dataset.h"
 #include "describe/describer.h"
 #include "describe/pca_sample.h"
+#include "experiment/pipeline.h"
 #include "rank/rank.h"
 #include "search/index.h"
 #include "search/ivf_index.h"
@@ -755,9 +759,162 @@ std::vector<std::pair<std::string, std::string>> DefaultSpecs(int64_t db) {
   return specs;
 }
 
+namespace {
+
+// ---- End to end (issue 8: "image-level R@1 within 0.5 points of exact"): the real pipeline (RunPipeline) on a
+// synthesised dataset, once with exact search and once per approximate index, everything else equal. The
+// runs share one work folder, so the PCA fit and the descriptors of the first (flat) run are artefacts the
+// others read back (their keys exclude index.spec); only index build, search, ranking and evaluation repeat.
+
+struct EndToEndSizes {
+  int db = 0, queries = 0, components = 0;  // images, images, PCA components
+  double masks_per_image = 0;
+};
+
+const std::vector<int> kEndToEndRecallAt = {1, 5, 10};
+
+struct EndToEndRow {
+  std::string spec;
+  std::vector<double> recall;  // image-level, at eval.recall_at (1, 5, 10)
+  double segment_recall = 0;   // of the exact top-K' per query segment (K' = ranking.segments_per_query)
+  int segment_k = 0;           // K'
+  double build_s = 0, search_s = 0, total_s = 0;
+  int64_t db_segments = 0, q_segments = 0, evaluated = 0;  // evaluated: query images in the recall's denominator
+};
+
+// The indexes run end to end, sized to the n database SuperSegments at dimension d: IVF lists of ~64 entries
+// probed at 1/16, 1/8 and 1/4 of the lists (a sample cannot have both the list length and the probed fraction
+// of the full-size ivf-gemm:4096:16, 1/256), PQ of d/8 bytes re-ranking 2 x k, and the bench's HNSW and FLANN
+// (HNSW searches max(EFS, k) = k = 200 candidates).
+std::vector<std::string> EndToEndSpecs(int64_t n, int d, int k) {
+  const int64_t nlist = std::max<int64_t>(4, n / 64), p8 = std::max<int64_t>(1, nlist / 8);
+  const std::string l = std::to_string(nlist);
+  std::vector<std::string> specs;
+  for (int64_t div : {16, 8, 4}) specs.push_back("ivf-gemm:" + l + ":" + std::to_string(std::max<int64_t>(1, nlist / div)));
+  if (vpr::HaveFaiss()) {
+    specs.push_back("ivf-flat:" + l + ":" + std::to_string(p8));
+    specs.push_back("ivf-pq:" + l + ":" + std::to_string(d / 8) + ":8:" + std::to_string(p8) + ":" + std::to_string(2 * k));
+    specs.push_back("hnsw:16:40:64");
+  }
+  if (vpr::HaveFlann()) {
+    specs.push_back("flann-kmeans:32:5:256");
+    specs.push_back("flann-kmeans:32:5:1024");
+  }
+  return specs;
+}
+
+// Mean fraction of each query segment's exact top-k found in the approximate top-k.
+double SegmentRecall(const vpr::SegmentMatches& approx, const vpr::SegmentMatches& exact, int k) {
+  double hit = 0;
+  std::vector<int64_t> e(static_cast<size_t>(k));
+  for (int64_t q = 0; q < exact.rows; ++q) {
+    std::copy_n(exact.labels.begin() + q * exact.k, k, e.begin());
+    std::sort(e.begin(), e.end());
+    for (int j = 0; j < k; ++j) hit += std::binary_search(e.begin(), e.end(), approx.labels[size_t(q * approx.k + j)]);
+  }
+  return exact.rows > 0 ? hit / double(exact.rows * k) : 0.0;
+}
+
+EndToEndRow EndToEndRun(const vpr::Dataset& ds, vpr::PipelineConfig c, const vpr::DatasetContext& ctx,
+                        const vpr::RunOptions& o, const std::string& spec, const vpr::SegmentMatches* exact,
+                        vpr::SegmentMatches* matches) {
+  c.index.spec = spec;
+  const vpr::RunOutput out = vpr::RunPipeline(ds, c, ctx, o);
+  EndToEndRow row{spec, out.recall.recall};
+  const auto& t = out.result.at("time_s");
+  row.build_s = t.at("index_build").get<double>();
+  row.search_s = t.at("search").get<double>();
+  row.total_s = t.at("total").get<double>();
+  row.db_segments = out.db.segments();
+  row.q_segments = out.q.segments();
+  row.evaluated = out.recall.denominator;
+  const int kv = std::min(c.ranking.segments_per_query, c.index.search_k);
+  row.segment_k = kv;
+  row.segment_recall = exact ? SegmentRecall(out.matches, *exact, kv) : 1.0;
+  if (matches) *matches = out.matches;
+  return row;
+}
+
+void PrintEndToEnd(const std::vector<EndToEndRow>& rows) {
+  if (rows.empty()) return;
+  const std::vector<int> ks = kEndToEndRecallAt;
+  const int kv = rows[0].segment_k;
+  std::printf("\n| index (end to end) |");
+  for (int k : ks) std::printf(" R@%d |", k);
+  for (int k : ks) std::printf(" R@%d - exact |", k);
+  std::printf(" segment recall@%d vs exact | build s | search s |\n|---|", kv);
+  for (size_t i = 0; i < 2 * ks.size() + 3; ++i) std::printf("---:|");
+  std::printf("\n");
+  for (const EndToEndRow& r : rows) {
+    std::printf("| %s |", r.spec.c_str());
+    for (double x : r.recall) std::printf(" %.2f |", 100 * x);
+    for (size_t i = 0; i < r.recall.size(); ++i) std::printf(" %+.2f |", 100 * (r.recall[i] - rows[0].recall[i]));
+    std::printf(" %.4f | %.3f | %.3f |\n", r.segment_recall, r.build_s, r.search_s);
+  }
+}
+
+// --quick: 100 + 100 images of ~40 masks (~4,000 database SuperSegments), PCA to 128; default: 500 + 300 images
+// (~20,000), PCA to 256. db / queries > 0 override the image counts.
+EndToEndSizes EndToEndDefaults(bool quick, int db, int queries) {
+  EndToEndSizes z{quick ? 100 : 500, quick ? 100 : 300, quick ? 128 : 256, 40};
+  if (db > 0) z.db = db;
+  if (queries > 0) z.queries = queries;
+  return z;
+}
+
+// Synthesises the dataset under dir (the `small` preset's shapes: 448x336, D = 128, C = 32), runs every spec
+// end to end (a line per spec); dir is removed at the end, and its parent when that leaves it empty.
+std::vector<EndToEndRow> MeasureEndToEnd(const EndToEndSizes& z, const vpr::fs::path& dir, int threads) {
+  vpr::synth::SynthOptions so = vpr::synth::SynthOptions::Preset("small");
+  so.db = z.db;
+  so.queries = z.queries;
+  so.masks_per_image = z.masks_per_image;
+  so.images = false;
+  so.threads = threads;
+  Say("end to end: synthesising %d database + %d query images (small preset, %.0f masks per image) under %s", z.db,
+      z.queries, z.masks_per_image, dir.c_str());
+  const vpr::synth::SynthSummary sum = vpr::synth::WriteSynthDataset(so, dir);
+  Say("end to end: synthesised, loading the dataset");
+  vpr::DatasetContext ctx;
+  ctx.data_root = dir;
+  const vpr::Dataset ds = vpr::LoadDatasetFile(sum.paths.dataset_yaml, ctx);
+  vpr::PipelineConfig c = vpr::PipelineConfig::Defaults(vpr::RegionSourceKind::kSam);
+  c.pca.fit.n_components = z.components;
+  c.pca.fit.solver = vpr::PcaSolver::kBlockKrylov;  // what `auto` picks at scale; the exact solver is slower here
+  c.eval.recall_at = kEndToEndRecallAt;
+  vpr::RunOptions o;
+  o.work_dir = dir / "work";
+  o.threads = threads;
+  o.keep_descriptors = false;
+  Say("end to end: flat (exact search; describes both splits and fits the PCA, %d components)", z.components);
+  vpr::SegmentMatches exact;
+  std::vector<EndToEndRow> rows = {EndToEndRun(ds, c, ctx, o, "flat", nullptr, &exact)};
+  const int64_t n = rows[0].db_segments;
+  const int kv = rows[0].segment_k;
+  const auto say_row = [&](const EndToEndRow& r) {
+    Say("end to end %s: R@1 %.2f R@5 %.2f R@10 %.2f (R@1 %+.2f vs exact), segment recall@%d %.4f, build %.3f s, "
+        "search %.3f s, run %.1f s", r.spec.c_str(), 100 * r.recall[0], 100 * r.recall[1], 100 * r.recall[2],
+        100 * (r.recall[0] - rows[0].recall[0]), kv, r.segment_recall, r.build_s, r.search_s, r.total_s);
+  };
+  say_row(rows[0]);
+  Say("end to end: %lld database / %lld query SuperSegments, %lld query images evaluated", (long long)n,
+      (long long)rows[0].q_segments, (long long)rows[0].evaluated);
+  for (const std::string& spec : EndToEndSpecs(n, z.components, c.index.search_k)) {
+    rows.push_back(EndToEndRun(ds, c, ctx, o, spec, &exact, nullptr));
+    say_row(rows.back());
+  }
+  vpr::fs::remove_all(dir);
+  std::error_code ec;
+  vpr::fs::remove(dir.parent_path(), ec);  // only when empty
+  return rows;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"bench_scale: every stage of a Pitts30K cell vs its bound, and the projected cell time"};
-  bool quick = false, search_only = false, read_only = false;
+  bool quick = false, search_only = false, read_only = false, end_to_end = false;
+  int e2e_db = 0, e2e_queries = 0;
   int threads = 0, images = 0;
   int64_t db = 0, queries = 0, recall_queries = 0;
   std::vector<std::string> index_specs;
@@ -765,6 +922,11 @@ int main(int argc, char** argv) {
   app.add_flag("--quick", quick, "Small samples (under 2 minutes)");
   app.add_flag("--search-only", search_only, "Only the search stage (exact and the indexes)");
   app.add_flag("--read-only", read_only, "Only the read stage (synthesis, then reading every image once)");
+  app.add_flag("--end-to-end", end_to_end,
+               "Only the end-to-end stage (the pipeline with exact search and each approximate index; also the "
+               "last stage of the default and --quick runs)");
+  app.add_option("--e2e-db", e2e_db, "End-to-end stage: database images (default 500, --quick 100)");
+  app.add_option("--e2e-queries", e2e_queries, "End-to-end stage: query images (default 300, --quick 100)");
   app.add_option("--threads", threads, "Threads (default: all cores)");
   app.add_option("--images", images, "Images for the per-image stages (default 200, --quick 12)");
   app.add_option("--db", db, "Database descriptors for the search stage (default 871000, --quick 10000)");
@@ -782,6 +944,12 @@ int main(int argc, char** argv) {
   if (db == 0) db = quick ? 10000 : 871000;
   if (queries == 0) queries = quick ? 1000 : 20000;
   if (recall_queries <= 0 || recall_queries > queries) recall_queries = queries;
+  const EndToEndSizes e2e = EndToEndDefaults(quick, e2e_db, e2e_queries);
+  const vpr::fs::path e2e_dir = vpr::fs::path(data) / "end-to-end";
+  if (end_to_end) {
+    PrintEndToEnd(MeasureEndToEnd(e2e, e2e_dir, threads));
+    return 0;
+  }
   const Rates rates = MeasureRates(threads);
   const ImageStages st = search_only ? ImageStages{} : MeasureImageStages(images, data, rates, quick, read_only);
   if (read_only) {
@@ -798,7 +966,9 @@ int main(int argc, char** argv) {
   double exact_s = 0, rank_s = 0;
   const std::vector<IndexRow> idx =
       MeasureSearch(db, queries, recall_queries, specs, MeasureRates(threads), &exact_s, &rank_s);
+  const std::vector<EndToEndRow> e2e_rows = search_only ? std::vector<EndToEndRow>{} : MeasureEndToEnd(e2e, e2e_dir, threads);
   PrintTables(rates, idx);
+  PrintEndToEnd(e2e_rows);
 
   const double images_s = (kDbImages + kQueryImages) * st.pipe_fact + kDbImages * st.pipe_raw;
   const double common = images_s + st.fit_s + kQueryImages * rank_s;

@@ -14,28 +14,56 @@ extern "C" {
 
 namespace vpr {
 
-std::vector<Point2> MaskCentroids(const ImageMasks& masks) {
-  std::vector<Point2> out(masks.count());
-  const int h = masks.height, w = masks.width;
-  for (size_t s = 0; s < masks.count(); ++s) {
-    const uint8_t* m = masks.mask(s);
-    // Integer sums are exact, so mean = sum / count is the correctly rounded value numpy computes.
-    int64_t n = 0, sr = 0, sc = 0;
-    for (int r = 0; r < h; ++r) {
-      const uint8_t* row = m + static_cast<size_t>(r) * w;
-      for (int c = 0; c < w; ++c)
-        if (row[c]) {
-          ++n;
-          sr += r;
-          sc += c;
-        }
+namespace {
+
+// Over the nonzero pixels of one h x w mask: their count and the sums of their rows and of their columns.
+struct PixelSums {
+  int64_t n = 0, rows = 0, cols = 0;
+};
+
+PixelSums MaskPixelSums(const uint8_t* m, int h, int w) {
+  // Per-column counters over blocks of up to 255 rows, bytes and 16-bit words, so that the inner loop is
+  // branch-free and vectorises; empty rows (most rows of most masks) are skipped. Over a block, count[c] is
+  // the pixels of column c and weighted[c] the sum of their row offsets k < 255 (at most 32,385).
+  constexpr int kBlock = 255;
+  std::vector<uint8_t> count(w);
+  std::vector<uint16_t> weighted(w);
+  PixelSums sums;
+  for (int r0 = 0; r0 < h; r0 += kBlock) {
+    const int rows = std::min(kBlock, h - r0);
+    std::fill(count.begin(), count.end(), 0);
+    std::fill(weighted.begin(), weighted.end(), 0);
+    for (int k = 0; k < rows; ++k) {
+      const uint8_t* row = m + static_cast<size_t>(r0 + k) * w;
+      if (!AnyNonzero(row, w)) continue;
+      for (int c = 0; c < w; ++c) {
+        const uint8_t on = row[c] != 0;
+        count[c] += on;
+        weighted[c] += static_cast<uint16_t>(on * k);
+      }
     }
-    if (n == 0) {
-      out[s] = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
-    } else {
-      out[s] = {static_cast<double>(sc) / static_cast<double>(n), static_cast<double>(sr) / static_cast<double>(n)};
+    for (int c = 0; c < w; ++c) {
+      sums.n += count[c];
+      sums.cols += static_cast<int64_t>(c) * count[c];
+      sums.rows += static_cast<int64_t>(r0) * count[c] + weighted[c];
     }
   }
+  return sums;
+}
+
+}  // namespace
+
+Point2 MaskCentroid(const uint8_t* mask, int height, int width) {
+  // Integer sums are exact, so mean = sum / count is the correctly rounded value numpy computes.
+  const PixelSums p = MaskPixelSums(mask, height, width);
+  if (p.n == 0) return {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
+  const double n = static_cast<double>(p.n);
+  return {static_cast<double>(p.cols) / n, static_cast<double>(p.rows) / n};
+}
+
+std::vector<Point2> MaskCentroids(const ImageMasks& masks) {
+  std::vector<Point2> out(masks.count());
+  for (size_t s = 0; s < masks.count(); ++s) out[s] = MaskCentroid(masks.mask(s), masks.height, masks.width);
   return out;
 }
 

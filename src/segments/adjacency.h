@@ -28,6 +28,8 @@ struct Point2 {
 // Mean (column, row) of each mask's True pixels, as `np.nonzero(m).mean(1)[::-1]`. A mask with no pixel gets
 // NaN coordinates (SAM never writes one; callers reject it).
 std::vector<Point2> MaskCentroids(const ImageMasks& masks);
+// The same for one height x width mask of 0/1 (or zero/nonzero) bytes.
+Point2 MaskCentroid(const uint8_t* mask, int height, int width);
 
 struct AdjacencyOptions {
   // How images with fewer than 4 masks are handled:

@@ -38,32 +38,37 @@ GridMapping::GridMapping(int image_w, int image_h, int sam_w, int sam_h, int pat
 }
 
 void GridMapping::PoolInto(const uint8_t* mask, RegionSet& out, int row) const {
-  // Column pooling per SAM row, then row pooling: O(sam_h * sam_w) per mask.
-  std::vector<uint8_t> colpool(static_cast<size_t>(sam_h_) * grid_w_, 0);
-  for (int r = 0; r < sam_h_; ++r) {
-    const uint8_t* src = mask + static_cast<size_t>(r) * sam_w_;
-    uint8_t* dst = colpool.data() + static_cast<size_t>(r) * grid_w_;
+  // Row pooling first, over whole SAM rows (a byte OR the compiler vectorises; empty rows skipped), then
+  // column pooling of the band of rows, skipped when the band is empty (most bands of most masks).
+  std::vector<uint8_t> band(sam_w_);
+  for (int pr = 0; pr < grid_h_; ++pr) {
+    const auto [r0, r1] = row_range_[pr];
+    bool band_any = false;
+    for (int r = r0; r <= r1; ++r) {
+      const uint8_t* src = mask + static_cast<size_t>(r) * sam_w_;
+      if (!AnyNonzero(src, sam_w_)) continue;
+      if (!band_any) std::fill(band.begin(), band.end(), 0);
+      band_any = true;
+      for (int c = 0; c < sam_w_; ++c) band[c] |= src[c];
+    }
+    if (!band_any) continue;
     for (int pc = 0; pc < grid_w_; ++pc) {
       const auto [c0, c1] = col_range_[pc];
       uint8_t any = 0;
-      for (int c = c0; c <= c1 && !any; ++c) any = src[c];
-      dst[pc] = any;
-    }
-  }
-  for (int pr = 0; pr < grid_h_; ++pr) {
-    const auto [r0, r1] = row_range_[pr];
-    for (int pc = 0; pc < grid_w_; ++pc) {
-      uint8_t any = 0;
-      for (int r = r0; r <= r1 && !any; ++r) any = colpool[static_cast<size_t>(r) * grid_w_ + pc];
+      for (int c = c0; c <= c1; ++c) any |= band[c];
       if (any) out.Set(row, pr * grid_w_ + pc);
     }
   }
 }
 
-RegionSet GridMapping::MasksToGrid(const ImageMasks& masks) const {
+void GridMapping::CheckMaskSize(const ImageMasks& masks) const {
   if (masks.count() > 0 && (masks.height != sam_h_ || masks.width != sam_w_))
     ThrowInput("masks of image '{}' are {}x{} (HxW), expected the configured SAM size {}x{}", masks.image,
                masks.height, masks.width, sam_h_, sam_w_);
+}
+
+RegionSet GridMapping::MasksToGrid(const ImageMasks& masks) const {
+  CheckMaskSize(masks);
   RegionSet M(static_cast<int>(masks.count()), num_patches());
   for (size_t s = 0; s < masks.count(); ++s) PoolInto(masks.mask(s), M, static_cast<int>(s));
   return M;

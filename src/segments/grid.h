@@ -25,6 +25,8 @@ class GridMapping {
   int image_h() const { return image_h_; }
   // Base segment masks M (S x N): one row per mask of `masks` (which must be sam_h x sam_w).
   RegionSet MasksToGrid(const ImageMasks& masks) const;
+  // Throws unless every mask of `masks` is sam_h x sam_w.
+  void CheckMaskSize(const ImageMasks& masks) const;
   // One mask given as sam_h x sam_w bytes, OR-pooled into row `row` of `out`.
   void PoolInto(const uint8_t* mask, RegionSet& out, int row) const;
 

@@ -36,7 +36,7 @@ class SamSource : public RegionSource {
       out.keep_rows = {virtual_row};
     }
     const ImageMasks& masks = *out.pixel_masks();
-    out.base = grid_->MasksToGrid(masks);
+    const std::vector<Point2> centroids = PoolMasks(masks, need_adjacency, out.base);
     // SAM never writes an empty mask; one would give a zero VLAD (an arbitrary descriptor after PCA).
     for (int s = 0; s < out.base.rows(); ++s)
       if (out.base.RowCount(s) == 0)
@@ -44,13 +44,28 @@ class SamSource : public RegionSource {
     if (need_adjacency) {
       AdjacencyOptions aopt;
       aopt.small_rule = o_.small_image_rule;
-      out.adjacency = DelaunayAdjacency(MaskCentroids(masks), aopt, "masks of image '" + masks.image + "'");
+      out.adjacency = DelaunayAdjacency(centroids, aopt, "masks of image '" + masks.image + "'");
     }
     (void)need_masks;  // the masks are at hand anyway
     return out;
   }
 
  private:
+  // grid_->MasksToGrid(masks) into `base`, and MaskCentroids(masks) when asked, in one pass over the masks:
+  // each mask's centroid is taken while the mask is still in cache from its pooling (both passes are bound by
+  // reading the masks from memory).
+  std::vector<Point2> PoolMasks(const ImageMasks& masks, bool centroids, RegionSet& base) const {
+    grid_->CheckMaskSize(masks);
+    const int S = static_cast<int>(masks.count());
+    base = RegionSet(S, grid_->num_patches());
+    std::vector<Point2> out(centroids ? S : 0);
+    for (int s = 0; s < S; ++s) {
+      grid_->PoolInto(masks.mask(s), base, s);
+      if (centroids) out[s] = MaskCentroid(masks.mask(s), masks.height, masks.width);
+    }
+    return out;
+  }
+
   RegionOptions o_;
   const GridMapping* grid_;
 };

@@ -28,6 +28,14 @@ class RegionSet {
   std::vector<uint64_t> bits_;
 };
 
+// Whether any of n mask bytes is nonzero: a branch-free OR the compiler vectorises, so that the mask passes
+// (grid pooling, centroids) can skip a SAM row that is empty (most rows of most masks) for ~1/16 of its cost.
+inline bool AnyNonzero(const uint8_t* bytes, int n) {
+  uint8_t any = 0;
+  for (int i = 0; i < n; ++i) any |= bytes[i];
+  return any != 0;
+}
+
 // Square boolean matrix (segment adjacency). Row-major 0/1 bytes.
 struct BoolMatrix {
   int n = 0;

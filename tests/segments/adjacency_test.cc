@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
+#include "random_masks.h"
 #include "test_support.h"
 
 namespace vpr {
@@ -35,6 +38,36 @@ TEST(Centroids, MeanColumnAndRow) {
   EXPECT_DOUBLE_EQ(c[0].x, 3.0);
   EXPECT_DOUBLE_EQ(c[0].y, 2.0);
   EXPECT_DOUBLE_EQ(c[1].x, 0.0);
+}
+
+// np.nonzero(m).mean(1)[::-1] pixel by pixel.
+Point2 NaiveCentroid(const uint8_t* m, int h, int w) {
+  int64_t n = 0, sr = 0, sc = 0;
+  for (int r = 0; r < h; ++r)
+    for (int c = 0; c < w; ++c)
+      if (m[r * w + c]) ++n, sr += r, sc += c;
+  if (n == 0) return {NAN, NAN};
+  return {static_cast<double>(sc) / static_cast<double>(n), static_cast<double>(sr) / static_cast<double>(n)};
+}
+
+TEST(Centroids, EqualPerPixelSumsOnRandomMasks) {
+  // SAM sizes; heights around the 255-row blocks of the column counters; widths not multiples of 16; a pixel.
+  const std::pair<int, int> shapes[] = {{240, 320}, {255, 17}, {256, 33}, {511, 5}, {600, 37}, {3, 1000}, {1, 1}};
+  uint32_t seed = 100;
+  for (auto [h, w] : shapes) {
+    const ImageMasks m = RandomMasks(h, w, 12, seed++);
+    const std::vector<Point2> c = MaskCentroids(m);
+    for (size_t s = 0; s < m.count(); ++s) {
+      const Point2 want = NaiveCentroid(m.mask(s), h, w);
+      if (std::isnan(want.x)) {
+        EXPECT_TRUE(std::isnan(c[s].x) && std::isnan(c[s].y)) << h << "x" << w << " mask " << s;
+        continue;
+      }
+      // Exactly: both divide the same integer sums.
+      EXPECT_EQ(c[s].x, want.x) << h << "x" << w << " mask " << s;
+      EXPECT_EQ(c[s].y, want.y) << h << "x" << w << " mask " << s;
+    }
+  }
 }
 
 TEST(Delaunay, SquareWithCentre) {

@@ -13,6 +13,8 @@
 #include "segments/object.h"
 #include "segments/patches.h"
 #include "segments/query_crop.h"
+#include "segments/region_source.h"
+#include "random_masks.h"
 #include "test_support.h"
 
 namespace vpr {
@@ -224,6 +226,26 @@ TEST(ObjectSegment, AppendedAsTheLastMask) {
   EXPECT_THROW_WITH(AppendObjectSegment(TwoMasks(), std::vector<uint8_t>(4, 1), 2, 2, "sign", &v), "object 'sign'",
                     "img.jpg", "2x2", "3x2");
   EXPECT_THROW_WITH(AppendObjectSegment(TwoMasks(), std::vector<uint8_t>(6, 0), 3, 2, "sign", &v), "covers no pixel");
+}
+
+TEST(SamSource, OnePassEqualsGridMappingAndCentroidAdjacency) {
+  // The source pools each mask and takes its centroid in one pass; the result is the two passes' result.
+  const GridMapping g(640, 480, 320, 240);
+  ImageMasks m = RandomMasks(240, 320, 40, 7);
+  const size_t plane = size_t{240} * 320;
+  m.bits.erase(m.bits.begin(), m.bits.begin() + plane);  // mask 0 of RandomMasks is empty
+  m.keys.erase(m.keys.begin());
+  RegionOptions o;
+  RegionInput in;
+  in.image = m.image;
+  in.masks = &m;
+  const ImageSegments seg = MakeRegionSource(o, g)->Segments(in, /*need_adjacency=*/true, false);
+  EXPECT_EQ(seg.base, g.MasksToGrid(m));
+  ASSERT_TRUE(seg.adjacency);
+  EXPECT_EQ(seg.adjacency->A, DelaunayAdjacency(MaskCentroids(m), {}, "two passes").A);
+  // An empty mask is still refused, by its index and key.
+  std::fill(m.bits.begin() + 5 * plane, m.bits.begin() + 6 * plane, 0);
+  EXPECT_THROW_WITH(MakeRegionSource(o, g)->Segments(in, true, false), "mask 5", "random_7.jpg");
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "random_masks.h"
 #include "test_support.h"
@@ -157,6 +158,36 @@ TEST(OrderExpansion, ReachabilityWithinOHops) {
   const BoolMatrix B3 = MatrixPowerBool(A, 3);
   EXPECT_EQ(Row(B3, 0), (std::vector<int>{0, 1, 2, 3}));
   EXPECT_EQ(Row(B3, 2), (std::vector<int>{0, 1, 2, 3, 4}));
+}
+
+// binarise(A^o) by o - 1 boolean products, entry by entry.
+BoolMatrix NaivePower(const BoolMatrix& A, int order) {
+  if (order == 0) return BoolMatrix::Identity(A.n);
+  BoolMatrix P = A;
+  for (int step = 1; step < order; ++step) {
+    BoolMatrix Q(A.n);
+    for (int i = 0; i < A.n; ++i)
+      for (int j = 0; j < A.n; ++j)
+        for (int k = 0; k < A.n && !Q.at(i, j); ++k) Q.at(i, j) = P.at(i, k) && A.at(k, j);
+    P = std::move(Q);
+  }
+  return P;
+}
+
+TEST(OrderExpansion, EqualsNaiveProductsOnRandomMatrices) {
+  // Sizes around the 64-bit words of the bit rows, densities from a sparse adjacency to a full one.
+  std::mt19937 rng(5);
+  for (int n : {0, 1, 2, 63, 64, 65, 130})
+    for (double density : {0.0, 0.03, 0.2, 1.0}) {
+      BoolMatrix A = BoolMatrix::Identity(n);
+      std::bernoulli_distribution on(density);
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j)
+          if (on(rng)) A.at(i, j) = A.at(j, i) = 1;
+      for (int order = 0; order <= 4; ++order)
+        EXPECT_EQ(MatrixPowerBool(A, order), NaivePower(A, order)) << "n " << n << " density " << density
+                                                                   << " order " << order;
+    }
 }
 
 TEST(ExpandRegions, OrOfNeighbourRows) {

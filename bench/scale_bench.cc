@@ -238,8 +238,14 @@ Shape MeasureStages(const World& w, const Rates& r, const vpr::ImageDescriber& d
   const vpr::ScopedBlasThreads one(1);
   const size_t n = w.masks.size();
   Prepared p;
+  // The first pass over the masks, read before the vocabulary, the PCA model and the describers were built, ran
+  // 1.3-4x slower than the next passes here (their pages come back cold); the pipeline describes masks it has
+  // just read into recycled buffers, so the row times a second pass and the first is printed.
   auto t = Clock::now();
   for (size_t i = 0; i < n; ++i) p.regions.push_back(d.Regions(vpr::MasksInput(w.masks[i])));
+  Say("regions, first pass over the masks read before the describers were built: %.2f ms/image", 1e3 * Since(t) / n);
+  t = Clock::now();
+  for (size_t i = 0; i < n; ++i) p.regions[i] = d.Regions(vpr::MasksInput(w.masks[i]));
   const double regions_s = Since(t) / n;
   double mask_bytes = 0;
   for (const auto& m : w.masks) mask_bytes += m.bits.size();

@@ -935,8 +935,8 @@ int main(int argc, char** argv) {
   app.add_option("--e2e-queries", e2e_queries, "End-to-end stage: query images (default 300, --quick 100)");
   app.add_option("--threads", threads, "Threads (default: all cores)");
   app.add_option("--images", images, "Images for the per-image stages (default 200, --quick 12)");
-  app.add_option("--db", db, "Database descriptors for the search stage (default 871000, --quick 10000)");
-  app.add_option("--queries", queries, "Query descriptors searched (default 20000, --quick 1000)");
+  app.add_option("--db", db, "Database descriptors for the search stage (default 871000, --quick 40000)");
+  app.add_option("--queries", queries, "Query descriptors searched (default 20000, --quick 2000)");
   app.add_option("--recall-queries", recall_queries,
                  "Queries searched exactly, for the recall and the exact projection (default: all)");
   app.add_option("--index", index_specs,
@@ -947,8 +947,10 @@ int main(int argc, char** argv) {
   vpr::KeepFreedMemory();
   threads = vpr::ResolveThreads(threads);
   if (images == 0) images = quick ? 8 : 200;
-  if (db == 0) db = quick ? 10000 : 871000;
-  if (queries == 0) queries = quick ? 1000 : 20000;
+  // --quick: 40,000 x 2,000 is the smallest sample whose exact search runs at its full-size ratio to sgemm
+  // (measured 1.18 at 10,000 x 1,000, 1.09 at 20,000 x 2,000, 1.00 at 40,000 x 2,000; 1.07 at 871K x 2,000).
+  if (db == 0) db = quick ? 40000 : 871000;
+  if (queries == 0) queries = quick ? 2000 : 20000;
   if (recall_queries <= 0 || recall_queries > queries) recall_queries = queries;
   const EndToEndSizes e2e = EndToEndDefaults(quick, e2e_db, e2e_queries);
   const vpr::fs::path e2e_dir = vpr::fs::path(data) / "end-to-end";

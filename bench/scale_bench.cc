@@ -322,22 +322,29 @@ Shape MeasureStages(const World& w, const Rates& r, const vpr::ImageDescriber& d
   return {p.segments, p.patches, p.atoms};
 }
 
-// The pipeline's own path (read ahead on one thread as in experiment/pipeline.cc, DescribeRaw, Project in
-// groups of 4) on all threads: seconds per image.
+// Masks and features of every image read ahead on one thread, at most 4 images or 256 MiB ahead (as the
+// pipeline's ImagePrefetch).
+using Input = std::pair<vpr::ImageMasks, vpr::FeatureGrid>;
+vpr::Prefetcher<Input> ReadAhead(const World& w, const vpr::MaskCache& mc, const vpr::FeatureCache& fc,
+                                 const std::vector<std::string>& names) {
+  return vpr::Prefetcher<Input>(
+      names.size(), 4, size_t{256} << 20,
+      [&w, &mc, &fc, &names](size_t i) {
+        return Input(mc.Read(names[i], false, w.so.SamHeight(), w.so.SamWidth()),
+                     fc.Read(names[i], w.so.GridH(), w.so.GridW(), kDim));
+      },
+      [](const Input& x) { return x.first.bits.size() + 4 * x.second.data.size(); });
+}
+
+// The pipeline's own path (read ahead as in experiment/pipeline.cc, DescribeRaw, Project in groups of 4) on
+// all threads: seconds per image.
 double PipelineThroughput(const World& w, const vpr::ImageDescriber& d, int threads) {
   const vpr::MaskCache mc(w.sum.paths.db_masks);
   const vpr::FeatureCache fc(w.sum.paths.db_features);
   const std::vector<std::string> names = mc.ImageNames();
   const vpr::ScopedBlasThreads one(1);
-  using Input = std::pair<vpr::ImageMasks, vpr::FeatureGrid>;
   const auto t = Clock::now();
-  vpr::Prefetcher<Input> read(
-      names.size(), 4, size_t{256} << 20,
-      [&](size_t i) {
-        return Input(mc.Read(names[i], false, w.so.SamHeight(), w.so.SamWidth()),
-                     fc.Read(names[i], w.so.GridH(), w.so.GridW(), kDim));
-      },
-      [](const Input& x) { return x.first.bits.size() + 4 * x.second.data.size(); });
+  vpr::Prefetcher<Input> read = ReadAhead(w, mc, fc, names);
   vpr::ParallelFor((names.size() + kGroup - 1) / kGroup, threads, [&](size_t g, int) {
     std::vector<vpr::ImageDescription> group;
     for (size_t i = g * kGroup; i < std::min(names.size(), (g + 1) * kGroup); ++i) {
@@ -361,16 +368,9 @@ double PcaSamplingThroughput(const World& w, const vpr::ImageDescriber& d, int t
   const std::vector<std::string> names = mc.ImageNames();
   const vpr::ScopedBlasThreads one(1);
   const double ratio = kFitSamples / kDbSegments;
-  using Input = std::pair<vpr::ImageMasks, vpr::FeatureGrid>;
   std::atomic<int64_t> picked{0}, with_rows{0};
   const auto t = Clock::now();
-  vpr::Prefetcher<Input> read(
-      names.size(), 4, size_t{256} << 20,
-      [&](size_t i) {
-        return Input(mc.Read(names[i], false, w.so.SamHeight(), w.so.SamWidth()),
-                     fc.Read(names[i], w.so.GridH(), w.so.GridW(), kDim));
-      },
-      [](const Input& x) { return x.first.bits.size() + 4 * x.second.data.size(); });
+  vpr::Prefetcher<Input> read = ReadAhead(w, mc, fc, names);
   vpr::ParallelFor(names.size(), threads, [&](size_t i, int) {
     const Input x = read.Take(i);
     const vpr::RowChooser sample = [&](int S) { return vpr::PcaSampleRows(S, ratio, 42, i); };

@@ -22,21 +22,6 @@ BoolMatrix BoolMatrix::Identity(int size) {
   return m;
 }
 
-RegionSet ExpandRegions(const BoolMatrix& B, const RegionSet& base) {
-  VPR_CHECK(B.n == base.rows(), "adjacency is {}x{} but there are {} segments", B.n, B.n, base.rows());
-  RegionSet out(base.rows(), base.cols());
-  const int words = base.words_per_row();
-  for (int s = 0; s < B.n; ++s) {
-    uint64_t* dst = out.Row(s);
-    for (int u = 0; u < B.n; ++u) {
-      if (!B.at(s, u)) continue;
-      const uint64_t* src = base.Row(u);
-      for (int k = 0; k < words; ++k) dst[k] |= src[k];
-    }
-  }
-  return out;
-}
-
 namespace {
 
 // The rows of a square boolean matrix as bit sets.
@@ -55,22 +40,28 @@ BoolMatrix FromBitRows(const RegionSet& bits) {
   return A;
 }
 
-// binarise(P A) on bit rows: row i is the OR of the rows k of A with P[i, k] = 1, a word at a time.
+// binarise(P A) on bit rows (P: r x n, A: n x m): row i is the OR of the rows k of A with P[i, k] = 1, a word
+// at a time.
 RegionSet BoolProduct(const RegionSet& P, const RegionSet& A) {
   RegionSet Q(P.rows(), A.cols());
-  const int words = P.words_per_row();
+  const int p_words = P.words_per_row(), a_words = A.words_per_row();
   for (int i = 0; i < P.rows(); ++i) {
     uint64_t* dst = Q.Row(i);
-    for (int w = 0; w < words; ++w)
+    for (int w = 0; w < p_words; ++w)
       for (uint64_t bits = P.Row(i)[w]; bits != 0; bits &= bits - 1) {
         const uint64_t* src = A.Row(w * 64 + std::countr_zero(bits));
-        for (int k = 0; k < words; ++k) dst[k] |= src[k];
+        for (int k = 0; k < a_words; ++k) dst[k] |= src[k];
       }
   }
   return Q;
 }
 
 }  // namespace
+
+RegionSet ExpandRegions(const BoolMatrix& B, const RegionSet& base) {
+  VPR_CHECK(B.n == base.rows(), "adjacency is {}x{} but there are {} segments", B.n, B.n, base.rows());
+  return BoolProduct(BitRows(B), base);
+}
 
 BoolMatrix MatrixPowerBool(const BoolMatrix& A, int order) {
   VPR_CHECK(order >= 0, "order must be >= 0, got {}", order);

@@ -148,8 +148,7 @@ std::unique_ptr<Index> MakeIndex(const std::string& spec, int dim, int threads) 
     if (parts.size() != 3) ThrowConfig("index spec '{}': expected ivf-gemm:NLIST:NPROBE[:seed=N]", spec);
     o.nlist = SpecInt(spec, "NLIST", parts[1]);
     o.nprobe = SpecInt(spec, "NPROBE", parts[2]);
-    if (o.nprobe > o.nlist) ThrowConfig("index spec '{}': NPROBE = {} exceeds NLIST = {}", spec, o.nprobe, o.nlist);
-    return std::make_unique<IvfGemmIndex>(dim, o);
+    return std::make_unique<IvfGemmIndex>(dim, o);  // its options' Check() refuses NPROBE > NLIST
   }
   if (kind == "flann-kdtree" || kind == "flann-kmeans") {
     FlannOptions o;

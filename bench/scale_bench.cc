@@ -464,14 +464,23 @@ std::vector<float> Descriptors(int64_t n, int d, int64_t db_n, uint64_t seed, bo
   return x;
 }
 
-double Recall(const vpr::SearchResult& approx, const vpr::SearchResult& exact) {
+// Mean fraction of each row's first k exact labels found among its first k approximate ones; rows of
+// `approx_stride` and `exact_stride` labels.
+double TopKRecall(const std::vector<int64_t>& approx, int approx_stride, const std::vector<int64_t>& exact,
+                  int exact_stride, int64_t rows, int k) {
   double hit = 0;
-  for (int64_t q = 0; q < exact.nq; ++q) {
-    std::vector<int64_t> e(exact.labels.begin() + q * exact.k, exact.labels.begin() + (q + 1) * exact.k);
+  std::vector<int64_t> e(static_cast<size_t>(k));
+  for (int64_t q = 0; q < rows; ++q) {
+    std::copy_n(exact.begin() + q * exact_stride, k, e.begin());
     std::sort(e.begin(), e.end());
-    for (int j = 0; j < approx.k; ++j) hit += std::binary_search(e.begin(), e.end(), approx.label(q, j));
+    for (int j = 0; j < k; ++j) hit += std::binary_search(e.begin(), e.end(), approx[size_t(q * approx_stride + j)]);
   }
-  return hit / double(exact.nq * exact.k);
+  return rows > 0 ? hit / double(rows * k) : 0.0;
+}
+
+// Recall@k of the exact top-k (both searched with the same k).
+double Recall(const vpr::SearchResult& approx, const vpr::SearchResult& exact) {
+  return TopKRecall(approx.labels, approx.k, exact.labels, exact.k, exact.nq, exact.k);
 }
 
 }  // namespace
@@ -811,14 +820,7 @@ std::vector<std::string> EndToEndSpecs(int64_t n, int d, int k) {
 
 // Mean fraction of each query segment's exact top-k found in the approximate top-k.
 double SegmentRecall(const vpr::SegmentMatches& approx, const vpr::SegmentMatches& exact, int k) {
-  double hit = 0;
-  std::vector<int64_t> e(static_cast<size_t>(k));
-  for (int64_t q = 0; q < exact.rows; ++q) {
-    std::copy_n(exact.labels.begin() + q * exact.k, k, e.begin());
-    std::sort(e.begin(), e.end());
-    for (int j = 0; j < k; ++j) hit += std::binary_search(e.begin(), e.end(), approx.labels[size_t(q * approx.k + j)]);
-  }
-  return exact.rows > 0 ? hit / double(exact.rows * k) : 0.0;
+  return TopKRecall(approx.labels, approx.k, exact.labels, exact.k, exact.rows, k);
 }
 
 EndToEndRow EndToEndRun(const vpr::Dataset& ds, vpr::PipelineConfig c, const vpr::DatasetContext& ctx,

@@ -540,6 +540,7 @@ struct IndexRow {
 // instead of being rebuilt; its build time is the first one's.
 bool SameIvfLists(const std::string& a, const std::string& b) {
   if (a.rfind("ivf-gemm:", 0) != 0 || b.rfind("ivf-gemm:", 0) != 0) return false;
+  if (a.find("recall=") != std::string::npos || b.find("recall=") != std::string::npos) return false;
   const auto strip = [](std::string s) {  // "ivf-gemm:NLIST:NPROBE[:seed=N]" without NPROBE
     const size_t p1 = s.find(':', 9), p2 = s.find(':', p1 + 1);
     return s.substr(0, p1) + (p2 == std::string::npos ? "" : s.substr(p2));
@@ -565,6 +566,16 @@ double IvfBuildRate(const Rates& r) {
     return work / sec;
   }();
   return rate;
+}
+
+// `target` ("ivf-gemm:NLIST:recall=R", the index's own spec or the full-size one it stands for) with the NPROBE
+// the index's tuning chose; other specs unchanged. A sample keeps the full-size list length (DefaultSpecs), so
+// a neighbourhood spans as many lists in both and the full-size index is counted with the same NPROBE
+// (measured: 1 of 94 lists on the quick sample, 1 of 2,048 at full size, recall@50 0.99 in both).
+std::string ResolvedSpec(const vpr::IvfGemmIndex& ivf, const std::string& target) {
+  if (target.find("recall=") == std::string::npos) return target;
+  const int full_nlist = std::stoi(target.substr(9, target.find(':', 9) - 9));
+  return "ivf-gemm:" + std::to_string(full_nlist) + ":" + std::to_string(std::min(full_nlist, ivf.ProbeFor(kSearchK).nprobe));
 }
 
 // An approximate index built on db (or reused, see SameIvfLists) and timed on all nq queries.
@@ -593,6 +604,14 @@ IndexRow MeasureIndex(const std::string& spec, const std::string& full_spec, con
   }
   last_spec = spec;
   const auto* ivf = dynamic_cast<const vpr::IvfGemmIndex*>(last.get());
+  double tune_s = 0;  // recall=R: choosing NPROBE (a search of its sample, once per index), timed apart
+  if (ivf && ivf->options().recall > 0) {
+    const auto t = Clock::now();
+    const vpr::IvfGemmIndex::Probe p = ivf->ProbeFor(kSearchK);
+    tune_s = Since(t);
+    Say("index %s: NPROBE %d of %d lists chosen in %.1f s (recall@%d %.4f on %lld database vectors)", spec.c_str(),
+        p.nprobe, ivf->options().nlist, tune_s, kSearchK, p.sample_recall, (long long)p.sample_rows);
+  }
   const int64_t scanned0 = ivf ? ivf->scanned_entries() : 0;
   // The machine is shared: the bound of its products uses the sgemm rate measured right before the search.
   const double sgemm_now = ivf ? GemmRate<float>(1024, 1024, 2048, r.threads) : r.sgemm;
@@ -608,10 +627,17 @@ IndexRow MeasureIndex(const std::string& spec, const std::string& full_spec, con
     AddRow("search " + spec + " " + std::to_string(n) + " x " + std::to_string(nq), row.search_s,
            flops / (sgemm_now * 1e9), "s", "its products at the sgemm rate measured before it");
   }
-  const Work w = IndexWork(spec, double(n), double(nq), d), wf = IndexWork(full_spec, kDbSegments, kQuerySegments, d);
+  // Under recall=R the work is that of the NPROBE the tuning chose (ResolvedSpec).
+  const std::string work_spec = ivf ? ResolvedSpec(*ivf, spec) : spec;
+  const std::string full_work_spec = ivf ? ResolvedSpec(*ivf, full_spec) : full_spec;
+  if (work_spec != spec) Say("index %s: counted as %s, projected as %s", spec.c_str(), work_spec.c_str(), full_work_spec.c_str());
+  const Work w = IndexWork(work_spec, double(n), double(nq), d),
+             wf = IndexWork(full_work_spec, kDbSegments, kQuerySegments, d);
   // ivf-gemm's build is sgemm k-means: at the sample's few lists its products are too small to run at the
   // full-size rate, so the rate comes from a calibration build at shapes where they do.
-  row.full_build_s = ivf ? wf.build / IvfBuildRate(r) : row.build_s * wf.build / w.build;
+  // The tuning's exact search of its sample grows with the database.
+  row.full_build_s = ivf ? wf.build / IvfBuildRate(r) + tune_s * kDbSegments / double(n) : row.build_s * wf.build / w.build;
+  row.build_s += tune_s;
   row.full_search_s = row.search_s * wf.search / w.search;
   row.full_storage = FullStorage(full_spec, row.storage * kDbSegments / double(n));
   Say("index %s: search %.2f s, recall@%d %.4f (%lld queries), storage %.1f MB; projected as %s: build %.0f s, "
@@ -763,12 +789,13 @@ std::vector<std::pair<std::string, std::string>> DefaultSpecs(int64_t db) {
              {"ivf-gemm:" + std::to_string(std::max<int64_t>(1, db / 425)) + ":16", "ivf-gemm:2048:16"},
              {"ivf-gemm:" + std::to_string(std::max<int64_t>(1, db / 213)) + ":16", "ivf-gemm:4096:16"},
              {"ivf-gemm:" + std::to_string(std::max<int64_t>(1, db / 213)) + ":32", "ivf-gemm:4096:32"},
-             {"ivf-gemm:" + std::to_string(std::max<int64_t>(1, db / 106)) + ":32", "ivf-gemm:8192:32"}};
+             {"ivf-gemm:" + std::to_string(std::max<int64_t>(1, db / 106)) + ":32", "ivf-gemm:8192:32"},
+             {"ivf-gemm:" + std::to_string(std::max<int64_t>(1, db / 425)) + ":recall=0.95", "ivf-gemm:2048:recall=0.95"}};
   else
     specs = {{"ivf-gemm:2048:8", "ivf-gemm:2048:8"},   {"ivf-gemm:2048:16", "ivf-gemm:2048:16"},
              {"ivf-gemm:4096:16", "ivf-gemm:4096:16"}, {"ivf-gemm:4096:32", "ivf-gemm:4096:32"},
              {"ivf-gemm:8192:32", "ivf-gemm:8192:32"}, {"ivf-pq:1024:64:8:32:100", "ivf-pq:1024:64:8:32:100"},
-             {"ivf-flat:1024:64", "ivf-flat:1024:64"}};
+             {"ivf-flat:1024:64", "ivf-flat:1024:64"},   {"ivf-gemm:2048:recall=0.95", "ivf-gemm:2048:recall=0.95"}};
   if (!vpr::HaveFaiss())
     std::erase_if(specs, [](const auto& s) { return s.first.rfind("ivf-gemm", 0) != 0; });
   return specs;
@@ -784,6 +811,10 @@ namespace {
 struct EndToEndSizes {
   int db = 0, queries = 0, components = 0;  // images, images, PCA components
   double masks_per_image = 0;
+  // Each object's own offset from its prototype (synth instance_spread): 0.3 gives exact R@1 93.8 (quick) and
+  // 90.0 (default), where SegVLAD's Pitts30K R@1 is 93.2 (paper Table 11); at 0 (every copy of a shared
+  // object alike) exact R@1 is 23.7 / 32.4 and the ranking turns on which of many equal copies a search returns.
+  double instance_spread = 0.3;
 };
 
 const std::vector<int> kEndToEndRecallAt = {1, 5, 10};
@@ -806,6 +837,7 @@ std::vector<std::string> EndToEndSpecs(int64_t n, int d, int k) {
   const std::string l = std::to_string(nlist);
   std::vector<std::string> specs;
   for (int64_t div : {16, 8, 4}) specs.push_back("ivf-gemm:" + l + ":" + std::to_string(std::max<int64_t>(1, nlist / div)));
+  for (const char* r : {"0.95", "0.99"}) specs.push_back("ivf-gemm:" + l + ":recall=" + r);
   if (vpr::HaveFaiss()) {
     specs.push_back("ivf-flat:" + l + ":" + std::to_string(p8));
     specs.push_back("ivf-pq:" + l + ":" + std::to_string(d / 8) + ":8:" + std::to_string(p8) + ":" + std::to_string(2 * k));
@@ -841,6 +873,23 @@ EndToEndRow EndToEndRun(const vpr::Dataset& ds, vpr::PipelineConfig c, const vpr
   row.segment_recall = exact ? SegmentRecall(out.matches, *exact, kv) : 1.0;
   if (matches) *matches = out.matches;
   return row;
+}
+
+// The end-to-end row standing for a full-size spec: ivf-gemm:NLIST:recall=R by the same recall=R (the end-to-end
+// lists are fewer), other kinds by the same spec; fixed-NPROBE IVF specs have none (the end-to-end run cannot
+// probe their full-size fraction of the lists).
+const EndToEndRow* EndToEndCounterpart(const std::string& full_spec, const std::vector<EndToEndRow>& rows) {
+  const size_t r = full_spec.find(":recall=");
+  for (const EndToEndRow& e : rows) {
+    if (r != std::string::npos) {
+      const size_t er = e.spec.find(":recall=");
+      if (er != std::string::npos && e.spec.substr(0, 9) == full_spec.substr(0, 9) && e.spec.substr(er) == full_spec.substr(r))
+        return &e;
+    } else if (e.spec == full_spec && e.spec.rfind("ivf-", 0) != 0) {
+      return &e;
+    }
+  }
+  return nullptr;
 }
 
 void PrintEndToEnd(const std::vector<EndToEndRow>& rows) {
@@ -879,8 +928,9 @@ std::vector<EndToEndRow> MeasureEndToEnd(const EndToEndSizes& z, const vpr::fs::
   so.masks_per_image = z.masks_per_image;
   so.images = false;
   so.threads = threads;
-  Say("end to end: synthesising %d database + %d query images (small preset, %.0f masks per image) under %s", z.db,
-      z.queries, z.masks_per_image, dir.c_str());
+  so.instance_spread = z.instance_spread;
+  Say("end to end: synthesising %d database + %d query images (small preset, %.0f masks per image, instance spread "
+      "%.2f) under %s", z.db, z.queries, z.masks_per_image, z.instance_spread, dir.c_str());
   const vpr::synth::SynthSummary sum = vpr::synth::WriteSynthDataset(so, dir);
   Say("end to end: synthesised, loading the dataset");
   vpr::DatasetContext ctx;
@@ -923,6 +973,7 @@ int main(int argc, char** argv) {
   CLI::App app{"bench_scale: every stage of a Pitts30K cell vs its bound, and the projected cell time"};
   bool quick = false, search_only = false, read_only = false, end_to_end = false;
   int e2e_db = 0, e2e_queries = 0;
+  double e2e_spread = -1;
   int threads = 0, images = 0;
   int64_t db = 0, queries = 0, recall_queries = 0;
   std::vector<std::string> index_specs;
@@ -935,6 +986,8 @@ int main(int argc, char** argv) {
                "last stage of the default and --quick runs)");
   app.add_option("--e2e-db", e2e_db, "End-to-end stage: database images (default 500, --quick 100)");
   app.add_option("--e2e-queries", e2e_queries, "End-to-end stage: query images (default 300, --quick 100)");
+  app.add_option("--e2e-instance-spread", e2e_spread,
+                 "End-to-end stage: each object's offset from its prototype (synth instance_spread; default 0.3)");
   app.add_option("--threads", threads, "Threads (default: all cores)");
   app.add_option("--images", images, "Images for the per-image stages (default 200, --quick 12)");
   app.add_option("--db", db, "Database descriptors for the search stage (default 871000, --quick 40000)");
@@ -954,7 +1007,8 @@ int main(int argc, char** argv) {
   if (db == 0) db = quick ? 40000 : 871000;
   if (queries == 0) queries = quick ? 2000 : 20000;
   if (recall_queries <= 0 || recall_queries > queries) recall_queries = queries;
-  const EndToEndSizes e2e = EndToEndDefaults(quick, e2e_db, e2e_queries);
+  EndToEndSizes e2e = EndToEndDefaults(quick, e2e_db, e2e_queries);
+  if (e2e_spread >= 0) e2e.instance_spread = e2e_spread;
   const vpr::fs::path e2e_dir = vpr::fs::path(data) / "end-to-end";
   if (end_to_end) {
     PrintEndToEnd(MeasureEndToEnd(e2e, e2e_dir, threads));
@@ -982,17 +1036,24 @@ int main(int argc, char** argv) {
 
   const double images_s = (kDbImages + kQueryImages) * st.pipe_fact + kDbImages * st.pipe_raw;
   const double common = images_s + st.fit_s + kQueryImages * rank_s;
+  // The recall goal (issue 8): recall@50 >= 0.9 here and, when the end-to-end stage ran, image-level R@1
+  // within 0.5 points of exact there for the same kind of index (EndToEndCounterpart).
   double approx_s = exact_s;
-  std::string approx_name = "none meets recall 0.9: exact";
-  for (const IndexRow& x : idx)
-    if (x.recall >= 0.9 && x.full_build_s + x.full_search_s < approx_s) {
+  std::string approx_name = e2e_rows.empty() ? "none meets recall 0.9: exact" : "none meets the recall goal: exact";
+  for (const IndexRow& x : idx) {
+    const EndToEndRow* e = EndToEndCounterpart(x.full_spec, e2e_rows);
+    const bool e2e_ok = e2e_rows.empty() || (e && std::abs(e->recall[0] - e2e_rows[0].recall[0]) <= 0.005 + 1e-12);
+    if (x.recall >= 0.9 && e2e_ok && x.full_build_s + x.full_search_s < approx_s) {
       approx_s = x.full_build_s + x.full_search_s;
-      approx_name = x.full_spec;
+      approx_name = x.full_spec + (e ? " (end to end as " + e->spec + ")" : "");
     }
+  }
   std::printf("\ncell: describe %.0f s (%.0f images x %.1f ms + PCA sampling %.0f x %.1f ms), PCA fit %.0f s, "
-              "ranking %.0f s, exact search %.0f s, best approximate index (recall >= 0.9): %s, %.0f s%s\n",
+              "ranking %.0f s, exact search %.0f s, best approximate index (%s): %s, %.0f s%s\n",
               images_s, kDbImages + kQueryImages, 1e3 * st.pipe_fact, kDbImages, 1e3 * st.pipe_raw, st.fit_s,
-              kQueryImages * rank_s, exact_s, approx_name.c_str(), approx_s,
+              kQueryImages * rank_s, exact_s,
+              e2e_rows.empty() ? "recall@50 >= 0.9" : "recall@50 >= 0.9, end-to-end R@1 within 0.5 of exact",
+              approx_name.c_str(), approx_s,
               search_only ? " (--search-only: describe and PCA fit not measured, counted as 0)" : "");
   std::printf("projected Pitts30K cell: %.1f min (approximate index), %.1f min (exact search)\n",
               (common + approx_s) / 60, (common + exact_s) / 60);

@@ -21,6 +21,7 @@
 #include "io/image_size.h"
 #include "io/sklearn_pca.h"
 #include "search/index.h"
+#include "search/ivf_index.h"
 #include "segments/grid.h"
 #include "segments/local.h"
 #include "segments/query_crop.h"
@@ -967,6 +968,12 @@ void ResultStage(Run& r) {
   if (r.local_count) j["regions_resolved"] = {{"count", *r.local_count}};
   j["descriptor_dim"] = out.db.dim;
   j["index"] = {{"spec", r.index->name()}, {"search_k", cfg.index.search_k}, {"storage_bytes", r.index->StorageBytes()}};
+  if (const auto* ivf = dynamic_cast<const IvfGemmIndex*>(r.index.get()); ivf && ivf->options().recall > 0) {
+    // ivf-gemm:NLIST:recall=R: the NPROBE its tuning chose, so that a result says what was searched.
+    const IvfGemmIndex::Probe p = ivf->ProbeFor(cfg.index.search_k);
+    j["index"]["nprobe"] = p.nprobe;
+    j["index"]["tuning"] = {{"sample_rows", p.sample_rows}, {"sample_recall", p.sample_recall}};
+  }
   j["storage_bytes"] = r.index->StorageBytes();
   j["ranking"] = {{"sims_min", out.ranking.sims_min}, {"sims_max", out.ranking.sims_max}, {"top_k", r.rank_top_k}};
   j["time_s"] = r.times;

@@ -102,7 +102,7 @@ bool HaveFaiss() {
 namespace {
 
 constexpr const char* kKnownSpecs =
-    "flat, ivf-gemm:NLIST:NPROBE, flann-kdtree:TREES:CHECKS, flann-kmeans:BRANCHING:ITERATIONS:CHECKS, faiss-flat, "
+    "flat, ivf-gemm:NLIST:NPROBE, ivf-gemm:NLIST:recall=R, flann-kdtree:TREES:CHECKS, flann-kmeans:BRANCHING:ITERATIONS:CHECKS, faiss-flat, "
     "ivf-flat:NLIST:NPROBE, ivf-pq:NLIST:M:NBITS:NPROBE:RERANK, hnsw:M:EFC:EFS (optional :seed=N after the "
     "ivf-gemm, FLANN, IVF and HNSW specs)";
 
@@ -111,6 +111,15 @@ int SpecInt(const std::string& spec, const std::string& field, const std::string
   const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
   if (text.empty() || ec != std::errc() || ptr != text.data() + text.size() || v < 1)
     ThrowConfig("index spec '{}': {} must be a positive integer, got '{}'", spec, field, text);
+  return v;
+}
+
+// A number in (0, 1], e.g. ivf-gemm's recall=R.
+double SpecFraction(const std::string& spec, const std::string& field, const std::string& text) {
+  double v = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc() || ptr != text.data() + text.size() || !(v > 0 && v <= 1))
+    ThrowConfig("index spec '{}': {} must be a number in (0, 1], got '{}'", spec, field, text);
   return v;
 }
 
@@ -145,9 +154,14 @@ std::unique_ptr<Index> MakeIndex(const std::string& spec, int dim, int threads) 
     IvfGemmOptions o;
     o.threads = threads;
     TakeSeed(spec, parts, &o.seed);
-    if (parts.size() != 3) ThrowConfig("index spec '{}': expected ivf-gemm:NLIST:NPROBE[:seed=N]", spec);
+    if (parts.size() != 3)
+      ThrowConfig("index spec '{}': expected ivf-gemm:NLIST:NPROBE[:seed=N] or ivf-gemm:NLIST:recall=R[:seed=N]", spec);
     o.nlist = SpecInt(spec, "NLIST", parts[1]);
-    o.nprobe = SpecInt(spec, "NPROBE", parts[2]);
+    if (StartsWith(parts[2], "recall=")) {
+      o.recall = SpecFraction(spec, "recall", parts[2].substr(7));
+    } else {
+      o.nprobe = SpecInt(spec, "NPROBE", parts[2]);
+    }
     return std::make_unique<IvfGemmIndex>(dim, o);  // its options' Check() refuses NPROBE > NLIST
   }
   if (kind == "flann-kdtree" || kind == "flann-kmeans") {

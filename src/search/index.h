@@ -4,6 +4,8 @@
 //   "ivf-gemm:NLIST:NPROBE"     our inverted file: seeded L2 k-means lists, each list scanned against the block
 //                               of queries probing it with one sgemm; flat's exact distances and tie order
 //                               (approximate only in the lists probed; search/ivf_index.h)
+//   "ivf-gemm:NLIST:recall=R"   the same, NPROBE chosen as the smallest giving mean recall@k >= R on a seeded
+//                               sample of database vectors searched as queries
 //   "flann-kdtree:TREES:CHECKS" FLANN randomized kd-trees (approximate), when FLANN is available
 //   "flann-kmeans:BRANCHING:ITERATIONS:CHECKS"  FLANN hierarchical k-means tree (approximate, seeded)
 //   "faiss-flat"                faiss::IndexFlatL2 (exact), when built with faiss

@@ -11,6 +11,7 @@
 #include "search/topk.h"
 #include "util/blas.h"
 #include "util/error.h"
+#include "util/log.h"
 #include "util/thread_pool.h"
 
 namespace vpr {
@@ -102,8 +103,11 @@ std::vector<float> L2KMeans(const float* x, int64_t n, int dim, int k, int itera
 void IvfGemmOptions::Check() const {
   const std::string spec = Spec();
   if (nlist < 1) ThrowConfig("index spec '{}': NLIST must be >= 1, got {}", spec, nlist);
-  if (nprobe < 1) ThrowConfig("index spec '{}': NPROBE must be >= 1, got {}", spec, nprobe);
-  if (nprobe > nlist) ThrowConfig("index spec '{}': NPROBE = {} exceeds NLIST = {}", spec, nprobe, nlist);
+  if (!(recall >= 0 && recall <= 1))
+    ThrowConfig("index spec '{}': recall must be in (0, 1], got {}", spec, recall);
+  if (recall == 0 && nprobe < 1) ThrowConfig("index spec '{}': NPROBE must be >= 1, got {}", spec, nprobe);
+  if (recall == 0 && nprobe > nlist) ThrowConfig("index spec '{}': NPROBE = {} exceeds NLIST = {}", spec, nprobe, nlist);
+  if (tune_rows < 1) ThrowConfig("index spec '{}': tune_rows must be >= 1, got {}", spec, tune_rows);
   if (seed < 0) ThrowConfig("index spec '{}': seed must be >= 0, got {}", spec, seed);
   if (threads < 0) ThrowConfig("index spec '{}': threads must be >= 0 (0 = all cores), got {}", spec, threads);
   if (query_tile < 1) ThrowConfig("index spec '{}': query_tile must be >= 1, got {}", spec, query_tile);
@@ -113,7 +117,8 @@ void IvfGemmOptions::Check() const {
 }
 
 std::string IvfGemmOptions::Spec() const {
-  const std::string s = fmt::format("ivf-gemm:{}:{}", nlist, nprobe);
+  const std::string s = recall > 0 ? fmt::format("ivf-gemm:{}:recall={}", nlist, recall)
+                                   : fmt::format("ivf-gemm:{}:{}", nlist, nprobe);
   return seed == 42 ? s : s + fmt::format(":seed={}", seed);
 }
 
@@ -127,6 +132,7 @@ IvfGemmIndex::~IvfGemmIndex() = default;
 void IvfGemmIndex::SetNprobe(int nprobe) {
   IvfGemmOptions o = options_;
   o.nprobe = nprobe;
+  o.recall = 0;
   o.Check();
   options_ = o;
 }
@@ -197,6 +203,8 @@ void IvfGemmIndex::Add(const float* x, int64_t n) {
   offsets_ = std::move(offsets);
   max_norm_ = std::max(max_norm_, *std::max_element(norms.begin(), norms.end()));
   n_ += n;
+  std::lock_guard<std::mutex> lock(tune_mu_);
+  tuned_.clear();  // a tuned NPROBE belongs to the database it was measured on
 }
 
 SearchResult IvfGemmIndex::Search(const float* q, int64_t nq, int k) const {
@@ -206,11 +214,116 @@ SearchResult IvfGemmIndex::Search(const float* q, int64_t nq, int k) const {
   if (nq == 0 || n_ == 0) return res;
   if (q == nullptr) ThrowConfig("IvfGemmIndex::Search: null data for {} queries", nq);
   detail::CheckFinite(q, nq, dim_, "query", "IvfGemmIndex::Search");
+  return SearchAll(q, nq, k, ProbeFor(k).nprobe);
+}
+
+SearchResult IvfGemmIndex::SearchAll(const float* q, int64_t nq, int k, int nprobe) const {
+  SearchResult res = SearchResult::Padded(nq, k);
   for (int64_t t0 = 0; t0 < nq; t0 += options_.query_tile) {
     const int64_t m = std::min(options_.query_tile, nq - t0);
-    SearchTile(q + t0 * dim_, m, k, res.distances.data() + t0 * k, res.labels.data() + t0 * k);
+    SearchTile(q + t0 * dim_, m, k, nprobe, res.distances.data() + t0 * k, res.labels.data() + t0 * k);
   }
   return res;
+}
+
+IvfGemmIndex::Probe IvfGemmIndex::ProbeFor(int k) const {
+  if (options_.recall == 0 || n_ == 0) return {options_.nprobe, 1.0, 0};
+  std::lock_guard<std::mutex> lock(tune_mu_);
+  auto it = tuned_.find(k);
+  if (it == tuned_.end()) it = tuned_.emplace(k, Tune(k)).first;
+  return it->second;
+}
+
+namespace {
+
+// Row q's first k labels of `res` (rows of k + 1) without `self` (or without the last when self is absent).
+void LabelsWithout(const SearchResult& res, int64_t q, int64_t self, int k, int64_t* out) {
+  int j = 0;
+  for (int i = 0; i <= k && j < k; ++i)
+    if (const int64_t l = res.label(q, i); l != self) out[j++] = l;
+}
+
+// Mean fraction of each row's exact top-k found in its approximate top-k (both without the row itself).
+double SampleRecallOf(const SearchResult& approx, const SearchResult& exact, const std::vector<int64_t>& self, int k) {
+  std::vector<int64_t> a(static_cast<size_t>(k)), e(static_cast<size_t>(k));
+  double hit = 0;
+  for (int64_t q = 0; q < exact.nq; ++q) {
+    LabelsWithout(exact, q, self[static_cast<size_t>(q)], k, e.data());
+    LabelsWithout(approx, q, self[static_cast<size_t>(q)], k, a.data());
+    std::sort(e.begin(), e.end());
+    for (int64_t l : a) hit += std::binary_search(e.begin(), e.end(), l);
+  }
+  return hit / (static_cast<double>(exact.nq) * k);
+}
+
+}  // namespace
+
+std::vector<int64_t> IvfGemmIndex::SampleSlots() const {
+  std::vector<int64_t> slots = DrawRows(n_, options_.tune_rows, static_cast<uint64_t>(options_.seed) + 2);
+  std::sort(slots.begin(), slots.end());
+  return slots;
+}
+
+std::vector<int64_t> IvfGemmIndex::TuningSample() const {
+  std::vector<int64_t> ids = SampleSlots();
+  for (int64_t& s : ids) s = ids_[static_cast<size_t>(s)];
+  return ids;
+}
+
+IvfGemmIndex::TuneSample IvfGemmIndex::MakeTuneSample(int k) const {
+  TuneSample t;
+  const std::vector<int64_t> slots = SampleSlots();
+  const int64_t m = static_cast<int64_t>(slots.size());
+  t.q.resize(static_cast<size_t>(m * dim_));
+  t.self.resize(static_cast<size_t>(m));
+  for (int64_t i = 0; i < m; ++i) {
+    const int64_t s = slots[static_cast<size_t>(i)];
+    std::copy_n(vectors_.data() + s * dim_, dim_, t.q.data() + i * dim_);
+    t.self[static_cast<size_t>(i)] = ids_[static_cast<size_t>(s)];
+  }
+  t.exact = SearchAll(t.q.data(), m, k + 1, options_.nlist);
+  return t;
+}
+
+double IvfGemmIndex::RecallOn(const TuneSample& t, int k, int nprobe) const {
+  if (nprobe == options_.nlist) return 1.0;
+  const SearchResult approx = SearchAll(t.q.data(), t.exact.nq, k + 1, nprobe);
+  return SampleRecallOf(approx, t.exact, t.self, k);
+}
+
+double IvfGemmIndex::SampleRecall(int k, int nprobe) const {
+  detail::CheckK(k, "IvfGemmIndex::SampleRecall");
+  if (nprobe < 1 || nprobe > options_.nlist)
+    ThrowConfig("index '{}': NPROBE {} is not in 1..{}", options_.Spec(), nprobe, options_.nlist);
+  if (n_ == 0) return 1.0;
+  return RecallOn(MakeTuneSample(k), k, nprobe);
+}
+
+// The smallest NPROBE whose sample recall@k reaches options_.recall (file comment): doubling from 1, then
+// bisecting between the last one short of it and the first one reaching it.
+IvfGemmIndex::Probe IvfGemmIndex::Tune(int k) const {
+  const int nlist = options_.nlist;
+  const TuneSample t = MakeTuneSample(k);
+  int lo = 0, hi = 1;  // recall(lo) < target (lo = 0: none tried yet), recall(hi) >= target once found
+  double r_hi = RecallOn(t, k, hi);
+  while (r_hi < options_.recall && hi < nlist) {
+    lo = hi;
+    hi = std::min(nlist, 2 * hi);
+    r_hi = RecallOn(t, k, hi);
+  }
+  while (hi - lo > 1) {
+    const int mid = lo + (hi - lo) / 2;
+    const double r = RecallOn(t, k, mid);
+    if (r >= options_.recall) {
+      hi = mid;
+      r_hi = r;
+    } else {
+      lo = mid;
+    }
+  }
+  LogInfo("index {}: NPROBE {} of {} lists gives recall@{} {:.4f} on {} database vectors searched as queries",
+          options_.Spec(), hi, nlist, k, r_hi, t.exact.nq);
+  return {hi, r_hi, t.exact.nq};
 }
 
 namespace {
@@ -245,11 +358,11 @@ void ScanListRow(TopKRows& topk, int64_t row, float qnorm, const float* norms, c
 
 }  // namespace
 
-void IvfGemmIndex::SearchTile(const float* q, int64_t m, int k, float* dist, int64_t* labels) const {
+void IvfGemmIndex::SearchTile(const float* q, int64_t m, int k, int probes_per_query, float* dist, int64_t* labels) const {
   const int threads = ResolveThreads(options_.threads);
   std::vector<float> qnorms(static_cast<size_t>(m));
   SquaredNorms(q, m, dim_, qnorms.data());
-  const SearchResult probes = quantizer_->Search(q, m, options_.nprobe);
+  const SearchResult probes = quantizer_->Search(q, m, probes_per_query);
   // probe.rows[probe.start[l] ..): the queries (rows of this tile) probing list l, ascending.
   const Buckets probe = BucketByLabel(probes.labels.data(), static_cast<int64_t>(probes.labels.size()), options_.nlist);
   std::vector<ListBlock> blocks;
@@ -267,7 +380,7 @@ void IvfGemmIndex::SearchTile(const float* q, int64_t m, int k, float* dist, int
   std::stable_sort(blocks.begin(), blocks.end(),
                    [](const ListBlock& a, const ListBlock& b) { return a.cost > b.cost; });
   // probe.rows holds (query row * nprobe + j): the query is that / nprobe.
-  const int64_t nprobe = options_.nprobe;
+  const int64_t nprobe = probes_per_query;
 
   TopKRows topk(m, k);
   for (int64_t r = 0; r < m; ++r)

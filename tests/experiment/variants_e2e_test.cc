@@ -156,6 +156,33 @@ TEST_F(Variants, PcaSampleOfTheSampledRowsOnlyEqualsTheFullPath) {
   }
 }
 
+// index.spec ivf-gemm:NLIST:recall=R through the pipeline: the result names the NPROBE chosen, and the matches
+// are those of that fixed NPROBE at any thread count.
+TEST_F(Variants, TunedIvfGemmReportsItsNprobe) {
+  const Dataset ds = Load();
+  PipelineConfig c = Base();
+  c.index.search_k = 20;
+  c.ranking.segments_per_query = 20;
+  c.index.spec = "ivf-gemm:8:recall=1";
+  const RunOutput tuned = Run(c, ds, 1);
+  ExpectSane(tuned, c);
+  EXPECT_EQ(tuned.result["index"]["spec"], "ivf-gemm:8:recall=1");
+  const int nprobe = tuned.result["index"]["nprobe"].get<int>();
+  EXPECT_GE(nprobe, 1);
+  EXPECT_LE(nprobe, 8);
+  EXPECT_EQ(tuned.result["index"]["tuning"]["sample_recall"].get<double>(), 1.0);
+  EXPECT_GT(tuned.result["index"]["tuning"]["sample_rows"].get<int64_t>(), 0);
+  EXPECT_EQ(Run(c, ds, 2).matches.labels, tuned.matches.labels);  // any thread count
+  // The same as the fixed NPROBE it chose (measured: 7 of 8), whose spec carries no tuning fields.
+  c.index.spec = "ivf-gemm:8:" + std::to_string(nprobe);
+  const RunOutput fixed = Run(c, ds);
+  EXPECT_EQ(fixed.matches.labels, tuned.matches.labels);
+  EXPECT_EQ(fixed.matches.distances, tuned.matches.distances);
+  EXPECT_FALSE(fixed.result["index"].contains("nprobe"));
+  c.index.spec = "ivf-gemm:8:1";
+  EXPECT_NE(Run(c, ds).matches.labels, tuned.matches.labels);  // so the choice mattered
+}
+
 TEST_F(Variants, IouFilterKeepsEverythingAtOneAndFewerBelow) {
   const Dataset ds = Load();
   PipelineConfig c = Base();

@@ -1,6 +1,7 @@
 // ivf-gemm (search/ivf_index.h) against exact search on clustered synthetic data: its recall at a stated
 // value, every list probed = the flat index bit for bit, the same results at 1 and 2 threads and at any tile
-// and block sizes, padding, spec round trips and errors.
+// and block sizes, padding, spec round trips and errors; NPROBE chosen for a recall (recall=R) against an
+// independent computation of the tuning's sample recall.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -130,12 +131,88 @@ TEST(IvfGemm, PadsRowsWhoseListsHoldFewerThanK) {
   EXPECT_EQ(idx->StorageBytes(), 40u * (kDim * 4 + 4 + 8) + 8u * (kDim * 4 + 4));
 }
 
+// Mean recall@k of the database rows `ids` searched as queries, each without itself, in `approx` against the flat
+// index: the tuning's measure, computed independently of it.
+double NaiveSampleRecall(const Data& d, const std::vector<int64_t>& ids, const Index& approx, int k) {
+  auto flat = MakeIndex("flat", kDim, 1);
+  flat->Add(d.db.data(), static_cast<int64_t>(d.db.size()) / kDim);
+  double hit = 0;
+  for (int64_t id : ids) {
+    const SearchResult e = flat->Search(d.db.data() + id * kDim, 1, k + 1), a = approx.Search(d.db.data() + id * kDim, 1, k + 1);
+    std::vector<int64_t> ev, av;
+    for (int j = 0; j <= k; ++j) {
+      if (e.label(0, j) != id && static_cast<int>(ev.size()) < k) ev.push_back(e.label(0, j));
+      if (a.label(0, j) != id && static_cast<int>(av.size()) < k) av.push_back(a.label(0, j));
+    }
+    for (int64_t l : av) hit += std::count(ev.begin(), ev.end(), l) > 0;
+  }
+  return hit / (static_cast<double>(ids.size()) * k);
+}
+
+TEST(IvfGemmTuned, ChoosesTheSmallestNprobeReachingTheRecall) {
+  const Data& d = TestData();
+  IvfGemmIndex tuned(kDim, IvfGemmOptions{.nlist = 64, .recall = 0.9995, .tune_rows = 300, .threads = 2});
+  const SearchResult r = BuildAndSearch(tuned, d);
+  const IvfGemmIndex::Probe p = tuned.ProbeFor(kK);
+  const std::vector<int64_t> sample = tuned.TuningSample();
+  ASSERT_EQ(static_cast<int64_t>(sample.size()), 300);
+  EXPECT_EQ(p.sample_rows, 300);
+  RecordProperty("tuned_nprobe", std::to_string(p.nprobe));
+  ASSERT_GT(p.nprobe, 1);  // measured: 3 on these 150 clusters in 64 lists
+  ASSERT_LT(p.nprobe, 64);
+  // The same lists at fixed NPROBE: recall grows with NPROBE, and the chosen one is the first at 0.9995.
+  IvfGemmIndex fixed(kDim, IvfGemmOptions{.nlist = 64, .nprobe = 1, .threads = 2});
+  BuildAndSearch(fixed, d);
+  double last = 0;
+  for (int np : {1, 2, p.nprobe - 1, p.nprobe, p.nprobe + 1, 64}) {
+    if (np < 1 || np > 64) continue;
+    fixed.SetNprobe(np);
+    const double naive = NaiveSampleRecall(d, sample, fixed, kK);
+    EXPECT_NEAR(tuned.SampleRecall(kK, np), naive, 1e-12) << "NPROBE " << np;
+    EXPECT_GE(naive, last) << "NPROBE " << np;
+    last = naive;
+    if (np == p.nprobe) {
+      EXPECT_NEAR(p.sample_recall, naive, 1e-12);
+      EXPECT_GE(naive, 0.9995);
+    }
+    if (np == p.nprobe - 1) {
+      EXPECT_LT(naive, 0.9995);
+    }
+  }
+  // Its searches are the fixed index's at the chosen NPROBE, bit for bit.
+  fixed.SetNprobe(p.nprobe);
+  const SearchResult f = fixed.Search(d.q.data(), 300, kK);
+  EXPECT_EQ(r.labels, f.labels);
+  EXPECT_EQ(r.distances, f.distances);
+}
+
+TEST(IvfGemmTuned, SameChoiceAtAnyThreadCountAndRetunedAfterAdd) {
+  const Data& d = TestData();
+  const SearchResult one = BuildAndSearch("ivf-gemm:64:recall=0.97", 1), two = BuildAndSearch("ivf-gemm:64:recall=0.97", 2);
+  EXPECT_EQ(one.labels, two.labels);
+  EXPECT_EQ(one.distances, two.distances);
+  // recall = 1 probes every list: the flat index.
+  EXPECT_EQ(BuildAndSearch("ivf-gemm:32:recall=1", 2).labels, d.exact.labels);
+  // A second Add tunes again, on a sample of the larger database.
+  IvfGemmIndex idx(kDim, IvfGemmOptions{.nlist = 16, .recall = 0.9, .tune_rows = 1000, .threads = 2});
+  idx.Add(d.db.data(), 500);
+  EXPECT_EQ(idx.ProbeFor(kK).sample_rows, 500);
+  idx.Add(d.db.data() + 500 * kDim, 5500);
+  EXPECT_EQ(idx.ProbeFor(kK).sample_rows, 1000);
+  // SetNprobe turns tuning off.
+  idx.SetNprobe(4);
+  EXPECT_EQ(idx.ProbeFor(kK).nprobe, 4);
+  EXPECT_EQ(idx.name(), "ivf-gemm:16:4");
+}
+
 TEST(IvfGemmSpec, RoundTripsAndErrors) {
-  for (const char* s : {"ivf-gemm:128:4", "ivf-gemm:4096:32", "ivf-gemm:16:16:seed=3"})
+  for (const char* s : {"ivf-gemm:128:4", "ivf-gemm:4096:32", "ivf-gemm:16:16:seed=3", "ivf-gemm:2048:recall=0.95",
+                        "ivf-gemm:64:recall=1:seed=3", "ivf-gemm:64:recall=0.999"})
     EXPECT_EQ(MakeIndex(s, kDim)->name(), s);
   EXPECT_EQ(MakeIndex("ivf-gemm:16:2:seed=42", kDim)->name(), "ivf-gemm:16:2");  // the default seed
   for (const char* bad : {"ivf-gemm", "ivf-gemm:128", "ivf-gemm:4:8", "ivf-gemm:0:1", "ivf-gemm:x:1",
-                          "ivf-gemm:8:2:3", "ivf-gemm:8:2:seed=x", "ivf-gemm:8:-2"})
+                          "ivf-gemm:8:2:3", "ivf-gemm:8:2:seed=x", "ivf-gemm:8:-2", "ivf-gemm:8:recall=0",
+                          "ivf-gemm:8:recall=1.5", "ivf-gemm:8:recall=", "ivf-gemm:8:recall=x", "ivf-gemm:8:recall=nan"})
   {
     EXPECT_THROW(MakeIndex(bad, kDim), ConfigError) << bad;
     EXPECT_THROW_WITH(MakeIndex(bad, kDim), bad);

@@ -640,6 +640,14 @@ bool ReuseFittedPca(Run& r) {
   if (!info_text || !UsableSealedFile(model, "pca-fit", ArtefactIdentity(model))) return false;
   try {
     r.pca_info = Json::parse(*info_text);
+    // `auto` picked the randomized solver before block-Krylov replaced it at scale (issue 8), under the same
+    // key: such a fit is not what `auto` gives now, so it is fitted again.
+    if (r.cfg.pca.fit.solver == PcaSolver::kAuto && r.pca_info.value("solver", "") == "randomized") {
+      LogInfo("not reusing {}: fitted by the randomized solver, which pca.solver = auto no longer picks",
+              model.string());
+      r.pca_info = Json();
+      return false;
+    }
     r.pca = PcaModel::FromSklearn(LoadSklearnPca(r.pca_dir / "pca.pkl"));
     r.pca_info["reused"] = true;
     r.pca_info["path"] = (r.pca_dir / "pca.pkl").string();

@@ -35,6 +35,7 @@ void dorgqr_(const int* m, const int* n, const int* k, double* a, const int* lda
              const int* lwork, int* info);
 }
 #include "util/log.h"
+#include "util/memory.h"
 #include "util/thread_pool.h"
 
 namespace {
@@ -42,15 +43,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Seconds(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// VmHWM / VmRSS of this process in GiB.
-double StatusGiB(const char* key) {
-  std::ifstream f("/proc/self/status");
-  std::string line;
-  while (std::getline(f, line)) {
-    if (line.rfind(key, 0) == 0) return std::stod(line.substr(std::string(key).size())) / (1024.0 * 1024.0);
-  }
-  return -1;
-}
+double StatusGiB(const char* key) { return vpr::ProcessStatusGiB(key); }
 double CpuSeconds() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);

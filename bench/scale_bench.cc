@@ -12,6 +12,7 @@
 // and the indexes, --index to choose them, --recall-queries to search only the first queries exactly).
 // The last stage (--end-to-end: only it) runs the pipeline itself (RunPipeline) on a synthesised `small`-preset
 // dataset with exact search and with each approximate index and prints image-level Recall@K side by side.
+// --cell-memory SPEC runs only the full cell's two largest phases in one process and prints the peak RSS.
 #include <cblas.h>
 
 #include <CLI/CLI.hpp>
@@ -22,6 +23,7 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <optional>
 #include <random>
 
 #include "aggregate/pca.h"
@@ -407,6 +409,16 @@ double FitBound(const FitCost& c, const Rates& r) {
   return c.gemm / (r.sgemm * 1e9) + c.f64 / (r.dgemm * 1e9) + c.passes / (r.memcpy_gbs * 1e9);
 }
 
+// PCA training rows: Gaussian with a decaying spectrum, n x d.
+std::vector<float> FitData(int64_t n, int64_t d, int threads) {
+  std::vector<float> x(size_t(n) * size_t(d));
+  vpr::ParallelFor(size_t(n), threads, [&](size_t i, int) {
+    vpr::GaussianStream g(vpr::DeriveSeed(11, i));
+    for (int64_t j = 0; j < d; ++j) x[i * d + j] = float(g.Next() / (1.0 + 0.01 * double(j)));
+  });
+  return x;
+}
+
 // A reduced fit measured, the full one (50,000 x 49,152 -> 1,024) projected at the same ratio to its bound.
 // The reduced shape keeps (q + 1) b well below min(n, d), as at full size, so no block is deflated away.
 double MeasureFit(int64_t n, int64_t d, int64_t k, const Rates& r) {
@@ -417,11 +429,7 @@ double MeasureFit(int64_t n, int64_t d, int64_t k, const Rates& r) {
   const int64_t p = vpr::RequestedOversamples(o, vpr::PcaSolver::kBlockKrylov), b = k + p;
   Say("PCA fit %lld x %lld -> %lld (block-krylov, b = %lld, s = %d, q = %d)", (long long)n, (long long)d,
       (long long)k, (long long)b, o.krylov_start_iterations, o.krylov_depth);
-  std::vector<float> x(size_t(n) * d);
-  vpr::ParallelFor(size_t(n), r.threads, [&](size_t i, int) {
-    vpr::GaussianStream g(vpr::DeriveSeed(11, i));
-    for (int64_t j = 0; j < d; ++j) x[i * d + j] = float(g.Next() / (1.0 + 0.01 * double(j)));  // decaying spectrum
-  });
+  std::vector<float> x = FitData(n, d, r.threads);
   vpr::PcaFitReport rep;
   const auto t = Clock::now();
   vpr::FitPca(x.data(), n, d, o, &rep);
@@ -967,6 +975,46 @@ std::vector<EndToEndRow> MeasureEndToEnd(const EndToEndSizes& z, const vpr::fs::
   return rows;
 }
 
+// --cell-memory (issue 8, "peak RSS of a full cell under 12 GB"): the two largest phases of a full cell in one
+// process, in the pipeline's order and holding what it holds: the PCA fit of 50,000 x 49,152 -> 1,024 (the
+// training matrix freed after it, the model kept, as FitPcaStage does); then 871K database and 592K query
+// descriptors (d = 1,024), the index built from the database, whose descriptors are then freed (SearchStage
+// without keep_descriptors), and every query searched at the pipeline's search_k = 200, the matches kept.
+// Describing holds less than either (the descriptors so far plus a few images' buffers).
+void MeasureCellMemory(const std::string& spec, int threads) {
+  const int64_t n = int64_t(kDbSegments), nq = int64_t(kQuerySegments), d = kComponents;
+  const int k = 200;
+  std::optional<vpr::PcaModel> model;
+  double fit_peak = 0;
+  {
+    Say("cell memory: PCA fit %.0f x %.0f -> %d (block-krylov)", kFitSamples, kFitDim, kComponents);
+    std::vector<float> x = FitData(int64_t(kFitSamples), int64_t(kFitDim), threads);
+    vpr::PcaFitOptions o;
+    o.n_components = kComponents;
+    o.solver = vpr::PcaSolver::kBlockKrylov;
+    o.threads = threads;
+    const auto t = Clock::now();
+    model = vpr::FitPca(x.data(), int64_t(kFitSamples), int64_t(kFitDim), o);
+    fit_peak = vpr::ProcessStatusGiB("VmHWM:");
+    Say("cell memory: fitted in %.0f s; peak RSS %.2f GiB", Since(t), fit_peak);
+  }
+  std::vector<float> db = Descriptors(n, int(d), n, 5, false, threads);
+  const std::vector<float> q = Descriptors(nq, int(d), n, 6, true, threads);
+  Say("cell memory: %lld database + %lld query descriptors drawn (%.2f GB); RSS %.2f GiB", (long long)n, (long long)nq,
+      4.0 * double(n + nq) * double(d) / 1e9, vpr::ProcessStatusGiB("VmRSS:"));
+  auto t = Clock::now();
+  auto index = vpr::MakeIndex(spec, int(d), threads);
+  index->Add(db.data(), n);
+  std::vector<float>().swap(db);
+  Say("cell memory: %s built in %.0f s; peak RSS so far %.2f GiB", spec.c_str(), Since(t), vpr::ProcessStatusGiB("VmHWM:"));
+  t = Clock::now();
+  const vpr::SearchResult res = vpr::SearchWithProgress(*index, q.data(), nq, k, 65536);
+  Say("cell memory: %lld queries searched (k = %d) in %.0f s", (long long)res.nq, k, Since(t));
+  std::printf("cell memory (%s): peak RSS %.2f GiB (PCA fit phase %.2f GiB), RSS at the end %.2f GiB, "
+              "PCA model %lld x %lld kept\n", spec.c_str(), vpr::ProcessStatusGiB("VmHWM:"), fit_peak,
+              vpr::ProcessStatusGiB("VmRSS:"), (long long)model->n_components, (long long)model->dim);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -988,6 +1036,10 @@ int main(int argc, char** argv) {
   app.add_option("--e2e-queries", e2e_queries, "End-to-end stage: query images (default 300, --quick 100)");
   app.add_option("--e2e-instance-spread", e2e_spread,
                  "End-to-end stage: each object's offset from its prototype (synth instance_spread; default 0.3)");
+  std::string cell_memory;
+  app.add_option("--cell-memory", cell_memory,
+                 "Only the memory of a full cell with this index: the full-size PCA fit, then build and search of "
+                 "871K x 592K descriptors at k = 200, in one process (peak RSS)");
   app.add_option("--threads", threads, "Threads (default: all cores)");
   app.add_option("--images", images, "Images for the per-image stages (default 200, --quick 12)");
   app.add_option("--db", db, "Database descriptors for the search stage (default 871000, --quick 40000)");
@@ -1010,6 +1062,10 @@ int main(int argc, char** argv) {
   EndToEndSizes e2e = EndToEndDefaults(quick, e2e_db, e2e_queries);
   if (e2e_spread >= 0) e2e.instance_spread = e2e_spread;
   const vpr::fs::path e2e_dir = vpr::fs::path(data) / "end-to-end";
+  if (!cell_memory.empty()) {
+    MeasureCellMemory(cell_memory, threads);
+    return 0;
+  }
   if (end_to_end) {
     PrintEndToEnd(MeasureEndToEnd(e2e, e2e_dir, threads));
     return 0;

@@ -8,4 +8,7 @@ namespace vpr {
 // resulting page faults cost more than the arithmetic (measured: VLAD stage 105 -> 45 ms per image).
 void KeepFreedMemory();
 
+// A "Vm...:" line of /proc/self/status in GiB, e.g. "VmHWM:" (peak resident set) or "VmRSS:"; -1 when absent.
+double ProcessStatusGiB(const char* key);
+
 }  // namespace vpr

@@ -50,7 +50,9 @@ double Seconds(Clock::time_point t0) { return std::chrono::duration<double>(Cloc
 // v2: the canonical string (and so the artefact keys) is generated from the field table.
 // v3: the database is stored unfiltered with its IoU tables (db-extra parts); psi left the descriptor key.
 // v4: every artefact is sealed (kind, identity, checksum: experiment/seal.h), results too.
-constexpr const char* kArtefactVersion = "artefacts-v4";
+// v5: the factorised projection sums atoms first (rounding-level changes), and pca.solver = auto fits by
+//     block-Krylov at scale where v4 fitted by the randomized solver (issue 8).
+constexpr const char* kArtefactVersion = "artefacts-v5";
 
 // ---------------- identities (what artefacts and results depend on) ----------------
 
@@ -640,14 +642,6 @@ bool ReuseFittedPca(Run& r) {
   if (!info_text || !UsableSealedFile(model, "pca-fit", ArtefactIdentity(model))) return false;
   try {
     r.pca_info = Json::parse(*info_text);
-    // `auto` picked the randomized solver before block-Krylov replaced it at scale (issue 8), under the same
-    // key: such a fit is not what `auto` gives now, so it is fitted again.
-    if (r.cfg.pca.fit.solver == PcaSolver::kAuto && r.pca_info.value("solver", "") == "randomized") {
-      LogInfo("not reusing {}: fitted by the randomized solver, which pca.solver = auto no longer picks",
-              model.string());
-      r.pca_info = Json();
-      return false;
-    }
     r.pca = PcaModel::FromSklearn(LoadSklearnPca(r.pca_dir / "pca.pkl"));
     r.pca_info["reused"] = true;
     r.pca_info["path"] = (r.pca_dir / "pca.pkl").string();
@@ -789,6 +783,11 @@ void SearchStage(Run& r) {
   if (!r.opt.keep_descriptors) r.out.db.data = std::vector<float>();  // the index holds its own copy
   r.times["index_build"] = Seconds(t0);
   const int k = r.cfg.index.search_k;
+  if (const auto* ivf = dynamic_cast<const IvfGemmIndex*>(r.index.get()); ivf && ivf->options().recall > 0) {
+    t0 = Clock::now();  // ivf-gemm:NLIST:recall=R chooses its NPROBE here, also when the matches are reused
+    ivf->ProbeFor(k);
+    r.times["index_tune"] = Seconds(t0);
+  }
   SegmentMatches& m = r.out.matches;
   m.rows = r.out.q.segments();
   m.k = k;

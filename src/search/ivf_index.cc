@@ -104,7 +104,8 @@ void IvfGemmOptions::Check() const {
   const std::string spec = Spec();
   if (nlist < 1) ThrowConfig("index spec '{}': NLIST must be >= 1, got {}", spec, nlist);
   if (!(recall >= 0 && recall <= 1))
-    ThrowConfig("index spec '{}': recall must be in (0, 1], got {}", spec, recall);
+    ThrowConfig("index spec ivf-gemm:{}:recall={}: recall must be in (0, 1] (0 = the fixed NPROBE), got {}", nlist,
+                recall, recall);
   if (recall == 0 && nprobe < 1) ThrowConfig("index spec '{}': NPROBE must be >= 1, got {}", spec, nprobe);
   if (recall == 0 && nprobe > nlist) ThrowConfig("index spec '{}': NPROBE = {} exceeds NLIST = {}", spec, nprobe, nlist);
   if (tune_rows < 1) ThrowConfig("index spec '{}': tune_rows must be >= 1, got {}", spec, tune_rows);
@@ -227,7 +228,8 @@ SearchResult IvfGemmIndex::SearchAll(const float* q, int64_t nq, int k, int npro
 }
 
 IvfGemmIndex::Probe IvfGemmIndex::ProbeFor(int k) const {
-  if (options_.recall == 0 || n_ == 0) return {options_.nprobe, 1.0, 0};
+  if (options_.recall == 0) return {options_.nprobe, 1.0, 0};
+  if (n_ == 0) return {options_.nlist, 1.0, 0};  // nothing to measure: every (empty) list
   std::lock_guard<std::mutex> lock(tune_mu_);
   auto it = tuned_.find(k);
   if (it == tuned_.end()) it = tuned_.emplace(k, Tune(k)).first;
@@ -243,17 +245,19 @@ void LabelsWithout(const SearchResult& res, int64_t q, int64_t self, int k, int6
     if (const int64_t l = res.label(q, i); l != self) out[j++] = l;
 }
 
-// Mean fraction of each row's exact top-k found in its approximate top-k (both without the row itself).
+// Fraction of the rows' exact top-k found in their approximate top-k (both without the row itself). Padding
+// (label -1, when the database holds fewer than k + 1 vectors) is neither a neighbour to find nor a hit.
 double SampleRecallOf(const SearchResult& approx, const SearchResult& exact, const std::vector<int64_t>& self, int k) {
   std::vector<int64_t> a(static_cast<size_t>(k)), e(static_cast<size_t>(k));
-  double hit = 0;
+  double hit = 0, wanted = 0;
   for (int64_t q = 0; q < exact.nq; ++q) {
     LabelsWithout(exact, q, self[static_cast<size_t>(q)], k, e.data());
     LabelsWithout(approx, q, self[static_cast<size_t>(q)], k, a.data());
     std::sort(e.begin(), e.end());
-    for (int64_t l : a) hit += std::binary_search(e.begin(), e.end(), l);
+    wanted += static_cast<double>(e.end() - std::upper_bound(e.begin(), e.end(), int64_t{-1}));
+    for (int64_t l : a) hit += l >= 0 && std::binary_search(e.begin(), e.end(), l);
   }
-  return hit / (static_cast<double>(exact.nq) * k);
+  return wanted > 0 ? hit / wanted : 1.0;
 }
 
 }  // namespace

@@ -6,7 +6,6 @@
 #include <random>
 
 #include "experiment/pipeline.h"
-#include "experiment/seal.h"
 #include "io/caches.h"
 #include "io/hdf5.h"
 #include "io/pickle.h"
@@ -224,37 +223,6 @@ TEST(Resume, ArtefactsAreReusedAndCorruptPartsRecomputed) {
   const RunOutput third = RunTiny(t, 2, work);
   EXPECT_EQ(first.q.data, third.q.data);
   EXPECT_EQ(first.result["recall"], third.result["recall"]);
-}
-
-// A PCA fitted by the randomized solver (what pca.solver = auto picked before block-Krylov) is not reused
-// under auto, which no longer picks it; asked for by name, it is.
-TEST(Resume, AutoDoesNotReuseARandomizedFit) {
-  Tiny t = MakeTiny(9);
-  const fs::path work = t.dir / "work";
-  t.cfg.pca.fit.solver = PcaSolver::kRandomized;
-  const RunOutput randomized = RunTiny(t, 2, work);
-  ASSERT_EQ(randomized.result["pca"]["solver"], "randomized");
-  EXPECT_TRUE(RunTiny(t, 2, work).result["pca"]["reused"].get<bool>());
-  // The same key under auto (the solver is part of the key only when named): a fresh fit by what auto picks.
-  t.cfg.pca.fit.solver = PcaSolver::kAuto;
-  const fs::path auto_dir = fs::path(randomized.result["pca"]["path"].get<std::string>()).parent_path();
-  const RunOutput fresh = RunTiny(t, 2, t.dir / "work-auto");
-  const fs::path fresh_dir = fs::path(fresh.result["pca"]["path"].get<std::string>()).parent_path();
-  ASSERT_NE(fresh.result["pca"]["solver"], "randomized");
-  // Put the randomized fit where auto's key looks, sealed for that folder (as a cache written under auto
-  // before block-Krylov would be).
-  const std::optional<std::string> info = ReadSealedArtefact(auto_dir / "pca.json", "pca-info", ArtefactIdentity(auto_dir / "pca.json"));
-  ASSERT_TRUE(info.has_value());
-  fs::copy_file(auto_dir / "pca.pkl", fresh_dir / "pca.pkl", fs::copy_options::overwrite_existing);
-  SealFile(fresh_dir / "pca.pkl", "pca-fit", ArtefactIdentity(fresh_dir / "pca.pkl"));
-  WriteSealedArtefact(fresh_dir / "pca.json", "pca-info", ArtefactIdentity(fresh_dir / "pca.json"), *info);
-  // The seals check out, so only the solver rule can refuse it.
-  ASSERT_TRUE(ReadSealedArtefact(fresh_dir / "pca.json", "pca-info", ArtefactIdentity(fresh_dir / "pca.json")));
-  ASSERT_TRUE(UsableSealedFile(fresh_dir / "pca.pkl", "pca-fit", ArtefactIdentity(fresh_dir / "pca.pkl")));
-  const RunOutput again = RunTiny(t, 2, t.dir / "work-auto");
-  EXPECT_FALSE(again.result["pca"].contains("reused"));
-  EXPECT_EQ(again.result["pca"]["solver"], fresh.result["pca"]["solver"]);
-  EXPECT_EQ(again.result["recall"], fresh.result["recall"]);
 }
 
 TEST(Resume, AResumedRunGivesTheFreshRunsDescriptors) {

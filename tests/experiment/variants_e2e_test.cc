@@ -172,6 +172,7 @@ TEST_F(Variants, TunedIvfGemmReportsItsNprobe) {
   EXPECT_LE(nprobe, 8);
   EXPECT_EQ(tuned.result["index"]["tuning"]["sample_recall"].get<double>(), 1.0);
   EXPECT_GT(tuned.result["index"]["tuning"]["sample_rows"].get<int64_t>(), 0);
+  EXPECT_TRUE(tuned.result["time_s"].contains("index_tune"));
   EXPECT_EQ(Run(c, ds, 2).matches.labels, tuned.matches.labels);  // any thread count
   // The same as the fixed NPROBE it chose (measured: 7 of 8), whose spec carries no tuning fields.
   c.index.spec = "ivf-gemm:8:" + std::to_string(nprobe);

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <set>
 #include <vector>
 
 #include "search/approx_support.h"
@@ -136,17 +137,18 @@ TEST(IvfGemm, PadsRowsWhoseListsHoldFewerThanK) {
 double NaiveSampleRecall(const Data& d, const std::vector<int64_t>& ids, const Index& approx, int k) {
   auto flat = MakeIndex("flat", kDim, 1);
   flat->Add(d.db.data(), static_cast<int64_t>(d.db.size()) / kDim);
-  double hit = 0;
+  double hit = 0, wanted = 0;
   for (int64_t id : ids) {
     const SearchResult e = flat->Search(d.db.data() + id * kDim, 1, k + 1), a = approx.Search(d.db.data() + id * kDim, 1, k + 1);
-    std::vector<int64_t> ev, av;
+    std::vector<int64_t> ev, av;  // real neighbours only (no padding), without the row itself
     for (int j = 0; j <= k; ++j) {
-      if (e.label(0, j) != id && static_cast<int>(ev.size()) < k) ev.push_back(e.label(0, j));
-      if (a.label(0, j) != id && static_cast<int>(av.size()) < k) av.push_back(a.label(0, j));
+      if (e.label(0, j) >= 0 && e.label(0, j) != id && static_cast<int>(ev.size()) < k) ev.push_back(e.label(0, j));
+      if (a.label(0, j) >= 0 && a.label(0, j) != id && static_cast<int>(av.size()) < k) av.push_back(a.label(0, j));
     }
+    wanted += static_cast<double>(ev.size());
     for (int64_t l : av) hit += std::count(ev.begin(), ev.end(), l) > 0;
   }
-  return hit / (static_cast<double>(ids.size()) * k);
+  return hit / wanted;
 }
 
 TEST(IvfGemmTuned, ChoosesTheSmallestNprobeReachingTheRecall) {
@@ -164,7 +166,7 @@ TEST(IvfGemmTuned, ChoosesTheSmallestNprobeReachingTheRecall) {
   IvfGemmIndex fixed(kDim, IvfGemmOptions{.nlist = 64, .nprobe = 1, .threads = 2});
   BuildAndSearch(fixed, d);
   double last = 0;
-  for (int np : {1, 2, p.nprobe - 1, p.nprobe, p.nprobe + 1, 64}) {
+  for (int np : std::set<int>{1, 2, p.nprobe - 1, p.nprobe, p.nprobe + 1, 64}) {
     if (np < 1 || np > 64) continue;
     fixed.SetNprobe(np);
     const double naive = NaiveSampleRecall(d, sample, fixed, kK);
@@ -191,8 +193,16 @@ TEST(IvfGemmTuned, SameChoiceAtAnyThreadCountAndRetunedAfterAdd) {
   const SearchResult one = BuildAndSearch("ivf-gemm:64:recall=0.97", 1), two = BuildAndSearch("ivf-gemm:64:recall=0.97", 2);
   EXPECT_EQ(one.labels, two.labels);
   EXPECT_EQ(one.distances, two.distances);
-  // recall = 1 probes every list: the flat index.
-  EXPECT_EQ(BuildAndSearch("ivf-gemm:32:recall=1", 2).labels, d.exact.labels);
+  // recall = 1: the NPROBE at which the sample finds its whole exact top-k, and its searches are that NPROBE's.
+  IvfGemmIndex all(kDim, IvfGemmOptions{.nlist = 32, .recall = 1, .threads = 2});
+  const SearchResult r1 = BuildAndSearch(all, d);
+  const int p1 = all.ProbeFor(kK).nprobe;
+  EXPECT_EQ(all.SampleRecall(kK, p1), 1.0);
+  if (p1 > 1) {
+    EXPECT_LT(all.SampleRecall(kK, p1 - 1), 1.0);
+  }
+  IvfGemmIndex fixed(kDim, IvfGemmOptions{.nlist = 32, .nprobe = p1, .threads = 2});
+  EXPECT_EQ(BuildAndSearch(fixed, d).labels, r1.labels);
   // A second Add tunes again, on a sample of the larger database.
   IvfGemmIndex idx(kDim, IvfGemmOptions{.nlist = 16, .recall = 0.9, .tune_rows = 1000, .threads = 2});
   idx.Add(d.db.data(), 500);
@@ -203,6 +213,21 @@ TEST(IvfGemmTuned, SameChoiceAtAnyThreadCountAndRetunedAfterAdd) {
   idx.SetNprobe(4);
   EXPECT_EQ(idx.ProbeFor(kK).nprobe, 4);
   EXPECT_EQ(idx.name(), "ivf-gemm:16:4");
+}
+
+// A database of fewer than k + 1 vectors: the exact top-k is padded, and padding is neither wanted nor found,
+// so NPROBE 1 (a quarter of the 40 vectors) is far from recall 1 and recall = 1 needs every list.
+TEST(IvfGemmTuned, PaddingIsNotAHit) {
+  const std::vector<float> db = Clustered(40, 4, 3);
+  IvfGemmIndex idx(kDim, IvfGemmOptions{.nlist = 4, .recall = 1, .threads = 2});
+  idx.Add(db.data(), 40);
+  const int k = 60;
+  EXPECT_LT(idx.SampleRecall(k, 1), 0.5);  // about 9 of the 39 others
+  EXPECT_EQ(idx.SampleRecall(k, 4), 1.0);
+  EXPECT_EQ(idx.ProbeFor(k).nprobe, 4);
+  // An empty database has nothing to measure.
+  IvfGemmIndex empty(kDim, IvfGemmOptions{.nlist = 4, .recall = 0.9, .threads = 2});
+  EXPECT_EQ(empty.ProbeFor(k).nprobe, 4);
 }
 
 TEST(IvfGemmSpec, RoundTripsAndErrors) {

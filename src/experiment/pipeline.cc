@@ -195,6 +195,7 @@ struct Run {
   SplitInput db_in, q_in;
   RunOutput out;
   std::unique_ptr<Index> index;
+  std::optional<IvfGemmIndex::Probe> index_probe;  // ivf-gemm:NLIST:recall=R: the NPROBE its tuning chose
   double search_seconds = 0;
   int rank_top_k = 0;
   RecallOptions recall_options;
@@ -785,7 +786,7 @@ void SearchStage(Run& r) {
   const int k = r.cfg.index.search_k;
   if (const auto* ivf = dynamic_cast<const IvfGemmIndex*>(r.index.get()); ivf && ivf->options().recall > 0) {
     t0 = Clock::now();  // ivf-gemm:NLIST:recall=R chooses its NPROBE here, also when the matches are reused
-    ivf->ProbeFor(k);
+    r.index_probe = ivf->ProbeFor(k);
     r.times["index_tune"] = Seconds(t0);
   }
   SegmentMatches& m = r.out.matches;
@@ -975,11 +976,9 @@ void ResultStage(Run& r) {
   if (r.local_count) j["regions_resolved"] = {{"count", *r.local_count}};
   j["descriptor_dim"] = out.db.dim;
   j["index"] = {{"spec", r.index->name()}, {"search_k", cfg.index.search_k}, {"storage_bytes", r.index->StorageBytes()}};
-  if (const auto* ivf = dynamic_cast<const IvfGemmIndex*>(r.index.get()); ivf && ivf->options().recall > 0) {
-    // ivf-gemm:NLIST:recall=R: the NPROBE its tuning chose, so that a result says what was searched.
-    const IvfGemmIndex::Probe p = ivf->ProbeFor(cfg.index.search_k);
-    j["index"]["nprobe"] = p.nprobe;
-    j["index"]["tuning"] = {{"sample_rows", p.sample_rows}, {"sample_recall", p.sample_recall}};
+  if (const auto& p = r.index_probe) {  // so that a result says what was searched
+    j["index"]["nprobe"] = p->nprobe;
+    j["index"]["tuning"] = {{"sample_rows", p->sample_rows}, {"sample_recall", p->sample_recall}};
   }
   j["storage_bytes"] = r.index->StorageBytes();
   j["ranking"] = {{"sims_min", out.ranking.sims_min}, {"sims_max", out.ranking.sims_max}, {"top_k", r.rank_top_k}};

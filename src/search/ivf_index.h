@@ -18,10 +18,10 @@
 // "ivf-gemm:NLIST:recall=R" (0 < R <= 1) chooses NPROBE from the data instead: at the first search with a given
 // k, a seeded sample of database vectors (tune_rows) is searched as queries, each without itself, exactly
 // (every list probed) and then at growing NPROBE, and the smallest NPROBE whose mean recall@k of the exact
-// top-k is >= R is kept for every later search with that k (a database of fewer than k + 1 vectors: of its
-// n - 1 other vectors). Recall grows with NPROBE (a superset of lists
-// returns the top-k of a superset of candidates), so a doubling then a bisection finds it. The sample and so
-// the choice depend only on the database, the seed and k, never on the queries, threads or batches. Why:
+// top-k is >= R is kept for every later search with that k (in a database of fewer than k + 1 vectors, the
+// recall of its n - 1 other vectors). Recall grows with NPROBE (a superset of lists returns the top-k of a
+// superset of candidates), so a doubling then a bisection finds it. The sample and so the choice depend only
+// on the database, the seed and k, never on the queries, threads or batches. Why:
 // how many lists a given recall needs depends on how clustered the descriptors are, which a spec cannot know
 // (issue 8: 1/256 of the lists gave recall 1.0 on the bench's drawn descriptors, 1/4 gave 0.92 on the
 // end-to-end world's).
